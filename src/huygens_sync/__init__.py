@@ -1,0 +1,1 @@
+"""huygens-sync: do coupled escapement-driven pendulum clocks synchronize?"""

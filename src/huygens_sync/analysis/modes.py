@@ -1,0 +1,129 @@
+"""The related dissipationless linear system: undamped modes (Secs. 4.3, 5.3, 6.3).
+
+The squared frequency ratios and modal vectors solve ``(ω_n(k)/ω_n pend)² M_x x = K_x x``
+(Eq. 12).  Vectors are kept unit-normalised, ``x′M_x x = 1`` (the normal coordinates of
+Eq. 13); :attr:`UndampedModes.scaled` gives the paper's table normalisation
+``x′M_x x = N`` for N clocks.  Each vector is signed so its first non-zero component is
+positive.
+
+A mode is *clocklike* when it moves the pendulums much more than the support and cases
+(Sec. 4.3): the N modes with the largest pendulum share ``Σ_i x_i²`` (unit-normalised) are
+the clocklike ones, one per clock.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from ..system.assemble import AssembledSystem
+
+ZERO_COMPONENT = 1e-8
+"""A component smaller than this times the largest one counts as zero (signs, phases)."""
+
+DEGENERATE_GAP = 1e-9
+"""Relative gap in ω² below which modes count as one degenerate cluster."""
+
+
+@dataclass(frozen=True)
+class UndampedModes:
+    """Undamped modes in order of increasing frequency.
+
+    Attributes
+    ----------
+    frequency_ratios : ndarray, shape (n,)
+        ω_n(k) / ω_n pend.
+    vectors : ndarray, shape (n, n)
+        Column k is mode k+1, unit-normalised (x′M_x x = 1).
+    clocklike : tuple of bool
+        Whether each mode is clocklike.
+    pendulum_phase : tuple of str
+        ``same`` (all pendulums in phase), ``opposite`` (two pendulums in opposition),
+        ``mixed`` (any other pattern) or ``single`` (one clock).
+    n_clocks : int
+    """
+
+    frequency_ratios: np.ndarray
+    vectors: np.ndarray
+    clocklike: tuple[bool, ...]
+    pendulum_phase: tuple[str, ...]
+    n_clocks: int
+
+    @property
+    def scaled(self) -> np.ndarray:
+        """The vectors normalised as in the paper's tables, x′M_x x = N."""
+        return self.vectors * np.sqrt(self.n_clocks)
+
+
+def undamped_modes(assembled: AssembledSystem) -> UndampedModes:
+    """Solve Eq. (12) for ``assembled`` and classify the modes."""
+    mass, _, stiffness, _ = assembled.dimensionless()
+    eigenvalues, vectors = scipy.linalg.eigh(stiffness, mass)
+    vectors = _canonical_degenerate(eigenvalues, vectors, mass)
+    vectors = np.column_stack([_sign_first_positive(v) for v in vectors.T])
+    pendulums = vectors[list(assembled.pendulum_index), :]
+    share = np.sum(pendulums**2, axis=0)
+    clocklike_set = set(np.argsort(-share, kind="stable")[: assembled.n_clocks])
+    return UndampedModes(
+        frequency_ratios=np.sqrt(np.clip(eigenvalues, 0.0, None)),
+        vectors=vectors,
+        clocklike=tuple(k in clocklike_set for k in range(len(eigenvalues))),
+        pendulum_phase=tuple(pendulum_phase(pendulums[:, k]) for k in range(len(eigenvalues))),
+        n_clocks=assembled.n_clocks,
+    )
+
+
+def pendulum_phase(components: np.ndarray) -> str:
+    """``same``, ``opposite``, ``mixed`` or ``single`` for a mode's pendulum components."""
+    if len(components) == 1:
+        return "single"
+    scale = np.abs(components).max()
+    signs = np.sign(np.where(np.abs(components) > ZERO_COMPONENT * scale, components, 0.0))
+    if np.all(signs == signs[0]) and signs[0] != 0:
+        return "same"
+    if len(components) == 2 and signs[0] * signs[1] < 0:
+        return "opposite"
+    return "mixed"
+
+
+def _sign_first_positive(vector: np.ndarray) -> np.ndarray:
+    significant = np.flatnonzero(np.abs(vector) > ZERO_COMPONENT * np.abs(vector).max())
+    return -vector if vector[significant[0]] < 0 else vector
+
+
+def _canonical_degenerate(eigenvalues: np.ndarray, vectors: np.ndarray, mass: np.ndarray) -> np.ndarray:
+    """Make the basis of each repeated eigenvalue deterministic and as local as possible.
+
+    Repeated frequencies arise, e.g., for identical clocks on a fixed support; the solver's
+    basis of such a subspace is arbitrary.  Here it is rotated so that each vector is
+    pinned to one coordinate (pivoted QR picks them), then M-orthonormalised: on a fixed
+    support each mode is then one clock alone.
+    """
+    vectors = vectors.copy()
+    start = 0
+    n = len(eigenvalues)
+    scale = max(np.abs(eigenvalues).max(), 1.0)
+    while start < n:
+        stop = start + 1
+        while stop < n and eigenvalues[stop] - eigenvalues[start] <= DEGENERATE_GAP * scale:
+            stop += 1
+        if stop - start > 1:
+            block = vectors[:, start:stop]
+            _, _, pivots = scipy.linalg.qr(block.T, pivoting=True)
+            rows = np.sort(pivots[: stop - start])
+            local = block @ np.linalg.inv(block[rows, :])
+            vectors[:, start:stop] = _mass_orthonormal(local, mass)
+        start = stop
+    return vectors
+
+
+def _mass_orthonormal(block: np.ndarray, mass: np.ndarray) -> np.ndarray:
+    """Gram-Schmidt in the M inner product, column by column."""
+    out = []
+    for v in block.T:
+        for w in out:
+            v = v - (w @ mass @ v) * w
+        out.append(v / np.sqrt(v @ mass @ v))
+    return np.column_stack(out)

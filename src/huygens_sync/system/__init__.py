@@ -1,0 +1,1 @@
+"""What a clock system is: parameters, validation, TOML files, presets, matrices."""

@@ -1,0 +1,183 @@
+"""Assemble M, C, K and the escapement impulse vectors of any clock system.
+
+The matrices come from the kinetic energy, the potential energy and Rayleigh's dissipation
+function of the rigid bodies, in small angles.  Each body contributes through the row vector
+that maps the coordinate velocities to its absolute horizontal velocity (``a``) and to its
+rotation rate (``b``)::
+
+    T = ½ Σ m (a·q̇)² + J (b·q̇)²           ->  M = Σ m aaᵀ + J bbᵀ
+    R = ½ Σ c (d·q̇)²                      ->  C = Σ c ddᵀ
+    V = ½ Σ (m g · depth) θ² + ½ k y²     ->  K
+
+With r = (o + e)/e_case and s = e/e_case the pendulum's mass centre moves at
+ẏ + ẋ + r u̇ and turns at ẋ/e + u̇/e_case; this gives Eq. (11) for one clock without a case,
+Eq. (15) for two, and Eqs. (16)-(17) with the errata of the paper notes (m_jj gains
+m_i α_i s², c_j3 = c_air i · r + c_air j).
+
+The escapement impulse I acts between the pendulum and the case point level with the
+pendulum's mass centre; the two virtual displacements differ by δx only, so the generalized
+impulse is I in the pendulum's own row (Eq. 5, q of Eqs. 15-16).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from .params import InvalidSystemError, Pendulum, System
+
+
+@dataclass(frozen=True)
+class AssembledSystem:
+    """The linear matrices and impulse vectors of a system (SI units).
+
+    Between firings ``M q̈ + C q̇ + K q = 0``; when pendulum ``i`` crosses zero its escapement
+    changes the velocities by ``M⁻¹ impulses[i] · sign(ẋ_i⁻)`` (Eqs. 4-5).
+
+    Attributes
+    ----------
+    coordinates : tuple of str
+        ``x1 … xN`` (pendulums), ``u<k>`` for each clock k with a case, ``y`` if the
+        support moves.
+    mass, damping, stiffness : ndarray, shape (n, n)
+        M (kg), C (N·s/m), K (N/m).
+    impulses : ndarray, shape (N, n)
+        Row i: the generalized impulse (N·s) of escapement i for a positive crossing.
+    pendulum_index : tuple of int
+        Position of each pendulum coordinate ``x_i`` in ``coordinates``.
+    momentum : ndarray, shape (n,)
+        Total horizontal momentum is ``momentum · q̇`` (kg); it is a free invariant of the
+        impulses only when the support moves.
+    reference : Pendulum
+        The average pendulum used to make the matrices dimensionless.
+    gravity : float
+        m/s².
+    """
+
+    coordinates: tuple[str, ...]
+    mass: np.ndarray
+    damping: np.ndarray
+    stiffness: np.ndarray
+    impulses: np.ndarray
+    pendulum_index: tuple[int, ...]
+    momentum: np.ndarray
+    reference: Pendulum
+    gravity: float
+    moving_support: bool
+
+    @property
+    def n_clocks(self) -> int:
+        return len(self.pendulum_index)
+
+    @property
+    def size(self) -> int:
+        return len(self.coordinates)
+
+    def dimensionless(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """M_x, C_x, K_x and q_x of Eqs. (4)-(5): divided by m(1+α), c_pivot + c_air, mg/e and I.
+
+        In these units, with time in 1/ω_n pend, the motion is
+        ``M_x ẍ + 2 sin γ_pend C_x ẋ + K_x x = 0`` and a firing changes ``ẋ`` by
+        ``M_x⁻¹ q_x Δv``.
+        """
+        p = self.reference
+        return (self.mass / (p.mass * (1.0 + p.alpha)),
+                self.damping / (p.c_pivot + p.c_air),
+                self.stiffness / (p.mass * self.gravity / p.length),
+                self.impulses / p.impulse)
+
+
+def coordinate_names(system: System) -> tuple[str, ...]:
+    """Names in order: pendulums ``x1…xN``, cases ``u<k>`` (only clocks with one), ``y``."""
+    names = [f"x{k}" for k in range(1, system.n_clocks + 1)]
+    names += [f"u{k}" for k, clock in enumerate(system.clocks, start=1) if clock.case is not None]
+    if system.support is not None:
+        names.append("y")
+    return tuple(names)
+
+
+def assemble(system: System) -> AssembledSystem:
+    """Assemble the matrices of ``system`` from its energies (see the module docstring)."""
+    names = coordinate_names(system)
+    index = {name: i for i, name in enumerate(names)}
+    n = len(names)
+    g = system.gravity
+    mass, damping, stiffness = (np.zeros((n, n)) for _ in range(3))
+    momentum = np.zeros(n)
+    impulses = np.zeros((system.n_clocks, n))
+
+    def unit(name: str) -> np.ndarray:
+        v = np.zeros(n)
+        if name in index:
+            v[index[name]] = 1.0
+        return v
+
+    support = unit("y")  # zero vector on a fixed support
+    for k, clock in enumerate(system.clocks, start=1):
+        pend, case = clock.pendulum, clock.case
+        x = unit(f"x{k}")
+        if case is None:
+            case_velocity = support            # pendulum pivot rides on the support
+            case_turn = np.zeros(n)
+            pivot_depth_factor = 1.0           # r: mass-centre level point of the case
+        else:
+            u = unit(f"u{k}")
+            case_velocity = support + u
+            case_turn = u / case.length
+            pivot_depth_factor = (case.offset + pend.length) / case.length
+            # The case: translation, rotation, hanging weight, pivot and air dampers.
+            j_case = case.mass * case.alpha * case.length**2
+            mass += case.mass * np.outer(case_velocity, case_velocity) + j_case * np.outer(case_turn, case_turn)
+            stiffness += case.mass * g * case.length * np.outer(case_turn, case_turn)
+            stiffness += pend.mass * g * case.offset * np.outer(case_turn, case_turn)
+            damping += case.c_pivot * np.outer(u, u) + case.c_air * np.outer(case_velocity, case_velocity)
+            momentum += case.mass * case_velocity
+        # The pendulum: absolute velocity ẏ + ẋ + r u̇, rotation ẋ/e + u̇/e_case.
+        velocity = support + x + pivot_depth_factor * (case_velocity - support)
+        turn = x / pend.length + case_turn
+        j_pend = pend.mass * pend.alpha * pend.length**2
+        mass += pend.mass * np.outer(velocity, velocity) + j_pend * np.outer(turn, turn)
+        stiffness += pend.mass * g * pend.length * np.outer(turn, turn)
+        damping += pend.c_pivot * np.outer(x, x) + pend.c_air * np.outer(velocity, velocity)
+        momentum += pend.mass * velocity
+        impulses[k - 1] = pend.impulse * x
+
+    if system.support is not None:
+        mass += system.support.mass * np.outer(support, support)
+        stiffness += system.support.stiffness * np.outer(support, support)
+        damping += system.support.damping * np.outer(support, support)
+        momentum += system.support.mass * support
+
+    for array in (mass, damping, stiffness, impulses, momentum):
+        array.flags.writeable = False
+    return AssembledSystem(
+        coordinates=names, mass=mass, damping=damping, stiffness=stiffness, impulses=impulses,
+        pendulum_index=tuple(index[f"x{k}"] for k in range(1, system.n_clocks + 1)),
+        momentum=momentum, reference=system.reference_pendulum, gravity=g,
+        moving_support=system.support is not None,
+    )
+
+
+def state_matrix(assembled: AssembledSystem) -> np.ndarray:
+    """The first-order matrix A of ż = A z, z = (q, q̇), between firings (1/s)."""
+    n = assembled.size
+    m_inv_k = np.linalg.solve(assembled.mass, assembled.stiffness)
+    m_inv_c = np.linalg.solve(assembled.mass, assembled.damping)
+    return np.block([[np.zeros((n, n)), np.eye(n)], [-m_inv_k, -m_inv_c]])
+
+
+def check_oscillatory(assembled: AssembledSystem) -> None:
+    """Raise unless the damped linear system has at least one oscillating mode per clock.
+
+    Support or case modes may be overdamped; the clocks' own modes may not, or no
+    escapement could keep them going.
+    """
+    eigenvalues = scipy.linalg.eigvals(state_matrix(assembled))
+    scale = np.abs(eigenvalues).max()
+    oscillating = int(np.sum(eigenvalues.imag > 1e-9 * scale))
+    if oscillating < assembled.n_clocks:
+        raise InvalidSystemError(
+            "damping", f"the system is not oscillatory: its damped linear system has "
+                       f"{oscillating} oscillating mode(s) for {assembled.n_clocks} clock(s)")

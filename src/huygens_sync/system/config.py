@@ -1,0 +1,141 @@
+"""System files: TOML ⇄ :class:`System`, with errors that name the field and the rule.
+
+A system file (SI units)::
+
+    gravity = 9.80665            # m/s², optional
+    [support]                    # omit for a fixed support
+    mass = 67.0                  # kg, total moving mass
+    stiffness = 310.0            # N/m, total
+    damping = 6.2                # N·s/m, total, on the absolute velocity
+    [[clock]]                    # clock 1, 2, … in file order
+    name = "left"                # optional
+    [clock.pendulum]
+    mass = 1.0                   # kg
+    length = 0.2484              # m, pivot to mass centre
+    alpha = 0.01                 # (radius of gyration / length)²
+    c_pivot = 0.0315             # N·s/m, on the velocity relative to the case
+    c_air = 0.0315               # N·s/m, on the absolute velocity
+    impulse = 0.001              # N·s, escapement impulse
+    [clock.case]                 # optional: omit for a case clamped to the support
+    mass = 85.0
+    length = 0.72
+    alpha = 0.4
+    c_pivot = 0.5
+    c_air = 0.5
+    offset = 0.2484              # m, case pivot to pendulum pivot
+"""
+
+from __future__ import annotations
+
+import difflib
+import os
+import tomllib
+from dataclasses import fields
+from typing import Any
+
+from .assemble import assemble, check_oscillatory
+from .params import Case, Clock, InvalidSystemError, Pendulum, Support, System, check_number
+
+_TABLES = {"pendulum": Pendulum, "case": Case, "support": Support}
+_TOP_KEYS = ("gravity", "support", "clock", "description")
+_CLOCK_KEYS = ("name", "pendulum", "case")
+
+
+def load_system(path: str | os.PathLike) -> System:
+    """Read and validate a system file.
+
+    Raises
+    ------
+    InvalidSystemError
+        If the file cannot be read, is not TOML, or breaks a rule; the message names the
+        field (e.g. ``clock.2.pendulum.mass``) and the rule.
+    """
+    try:
+        with open(path, "rb") as handle:
+            data = tomllib.load(handle)
+    except OSError as error:
+        raise InvalidSystemError("", f"cannot read {os.fspath(path)}: {error.strerror}") from None
+    except tomllib.TOMLDecodeError as error:
+        raise InvalidSystemError("", f"{os.fspath(path)} is not valid TOML: {error}") from None
+    return system_from_dict(data)
+
+
+def system_from_dict(data: dict[str, Any]) -> System:
+    """Build and validate a :class:`System` from the parsed contents of a system file."""
+    _require_table("", data)
+    _reject_unknown("", data, _TOP_KEYS)
+    if "description" in data and not isinstance(data["description"], str):
+        raise InvalidSystemError("description", "must be a string")
+    gravity = check_number("gravity", data.get("gravity", 9.80665), minimum=0.0, strict=True)
+    support = _build("support", data["support"], Support) if "support" in data else None
+    raw_clocks = data.get("clock", [])
+    if not isinstance(raw_clocks, list) or not raw_clocks:
+        raise InvalidSystemError("clock", "at least one [[clock]] table is required")
+    clocks = tuple(_clock(f"clock.{k}", raw) for k, raw in enumerate(raw_clocks, start=1))
+    system = System(clocks=clocks, support=support, gravity=gravity)
+    check_oscillatory(assemble(system))
+    return system
+
+
+def _clock(path: str, raw: Any) -> Clock:
+    _require_table(path, raw)
+    _reject_unknown(path, raw, _CLOCK_KEYS)
+    if "pendulum" not in raw:
+        raise InvalidSystemError(f"{path}.pendulum", "missing: every clock needs a [clock.pendulum] table")
+    name = raw.get("name")
+    if name is not None and not isinstance(name, str):
+        raise InvalidSystemError(f"{path}.name", f"must be a string, got {name!r}")
+    case = _build(f"{path}.case", raw["case"], Case) if "case" in raw else None
+    return Clock(pendulum=_build(f"{path}.pendulum", raw["pendulum"], Pendulum), case=case, name=name)
+
+
+def _build(path: str, raw: Any, cls):
+    _require_table(path, raw)
+    names = [f.name for f in fields(cls)]
+    _reject_unknown(path, raw, names)
+    for name in names:
+        if name not in raw:
+            raise InvalidSystemError(f"{path}.{name}", "missing (required key)")
+    try:
+        return cls(**raw)
+    except InvalidSystemError as error:
+        raise error.within(path) from None
+
+
+def _require_table(path: str, raw: Any) -> None:
+    if not isinstance(raw, dict):
+        raise InvalidSystemError(path or "file", f"must be a table, got {type(raw).__name__}")
+
+
+def _reject_unknown(path: str, raw: dict, allowed) -> None:
+    for key in raw:
+        if key not in allowed:
+            hint = difflib.get_close_matches(key, allowed, n=1)
+            suggestion = f" (did you mean '{hint[0]}'?)" if hint else f" (allowed: {', '.join(allowed)})"
+            raise InvalidSystemError(f"{path}.{key}" if path else key, f"unknown key{suggestion}")
+
+
+def system_to_toml(system: System, *, description: str | None = None) -> str:
+    """Write ``system`` as a system file that :func:`load_system` reads back unchanged."""
+    lines = []
+    if description:
+        lines.append(f"description = {_toml_string(description)}")
+    lines.append(f"gravity = {system.gravity!r}")
+    if system.support is not None:
+        lines += ["", "[support]", *_toml_fields(system.support)]
+    for clock in system.clocks:
+        lines += ["", "[[clock]]"]
+        if clock.name is not None:
+            lines.append(f"name = {_toml_string(clock.name)}")
+        lines += ["[clock.pendulum]", *_toml_fields(clock.pendulum)]
+        if clock.case is not None:
+            lines += ["[clock.case]", *_toml_fields(clock.case)]
+    return "\n".join(lines) + "\n"
+
+
+def _toml_fields(obj) -> list[str]:
+    return [f"{f.name} = {getattr(obj, f.name)!r}" for f in fields(obj)]
+
+
+def _toml_string(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'

@@ -1,0 +1,233 @@
+"""What a clock system is: pendulums, optional pivoted cases, a common support (SI units).
+
+::
+
+          support (mass, spring k, damper c)   <- y, slides horizontally; absent: fixed
+    ======[=====================]======
+          |  case pivot
+          |\\          clock case: rigid body pivoted on the support,
+          | \\ o       u = case mass centre relative to the support;
+          |  o pendulum pivot at offset o below the case pivot
+          |   \\
+          |    \\ e    pendulum: pivot to mass centre e,
+          |     O     x = mass centre relative to the case centre line
+
+A clock without a case has its pendulum pivoted directly on the support (the paper's
+three-degree-of-freedom model, Eq. 15); a clock with a case is the five-degree-of-freedom
+model of Fig. 1 (Eqs. 16-17).  Every field is checked when the object is made: a bad value
+raises :class:`InvalidSystemError`, which names the field and the rule it breaks.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+STANDARD_GRAVITY = 9.80665
+"""m/s², the default gravitational acceleration."""
+
+
+class InvalidSystemError(ValueError):
+    """A system description breaks a rule.
+
+    Attributes
+    ----------
+    path : str
+        Dotted path of the offending field, e.g. ``clock.2.pendulum.mass``.
+    rule : str
+        The rule it breaks, in words.
+    """
+
+    def __init__(self, path: str, rule: str):
+        self.path = path
+        self.rule = rule
+        super().__init__(f"{path}: {rule}" if path else rule)
+
+    def within(self, prefix: str) -> InvalidSystemError:
+        """The same error with ``prefix.`` put in front of its path."""
+        return InvalidSystemError(f"{prefix}.{self.path}" if self.path else prefix, self.rule)
+
+
+def check_number(path: str, value: object, *, minimum: float = -math.inf,
+                 strict: bool = False) -> float:
+    """Return ``value`` as a float, or raise if it is not a finite number above ``minimum``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InvalidSystemError(path, f"must be a number, got {value!r}")
+    if not math.isfinite(value):
+        raise InvalidSystemError(path, f"must be finite, got {value!r}")
+    if (strict and value <= minimum) or value < minimum:
+        bound = "greater than" if strict else "at least"
+        raise InvalidSystemError(path, f"must be {bound} {minimum:g}, got {value!r}")
+    return float(value)
+
+
+def _check_fields(obj, positive: tuple[str, ...], non_negative: tuple[str, ...]) -> None:
+    for name in positive:
+        object.__setattr__(obj, name, check_number(name, getattr(obj, name), minimum=0.0, strict=True))
+    for name in non_negative:
+        object.__setattr__(obj, name, check_number(name, getattr(obj, name), minimum=0.0))
+
+
+@dataclass(frozen=True)
+class Pendulum:
+    """A pendulum with its escapement (Sec. 3).
+
+    Parameters
+    ----------
+    mass : float
+        m, kg.
+    length : float
+        e, m: pivot to mass centre.
+    alpha : float
+        α, (radius of gyration about the mass centre / e)², dimensionless.  Inertia of the
+        connected verge and gearing is included here (Sec. 3).
+    c_pivot : float
+        N·s/m at the mass centre, acting on the velocity relative to the case.
+    c_air : float
+        N·s/m at the mass centre, acting on the absolute velocity.
+    impulse : float
+        I, N·s: the escapement impulse, applied between pendulum and case at the pendulum's
+        mass centre each time the pendulum crosses its case's centre line (Eq. 2).
+    """
+
+    mass: float
+    length: float
+    alpha: float
+    c_pivot: float
+    c_air: float
+    impulse: float
+
+    def __post_init__(self):
+        _check_fields(self, ("mass", "length", "impulse"), ("alpha", "c_pivot", "c_air"))
+
+    def natural_frequency(self, gravity: float) -> float:
+        """ω_n = √[(mg/e) / (m(1+α))], rad/s, on a fixed pivot (Eq. 3)."""
+        return math.sqrt(gravity / (self.length * (1.0 + self.alpha)))
+
+    @property
+    def decay_rate(self) -> float:
+        """ω_decay = (c_pivot + c_air) / [2m(1+α)], 1/s, on a fixed pivot (Eq. 3)."""
+        return (self.c_pivot + self.c_air) / (2.0 * self.mass * (1.0 + self.alpha))
+
+
+@dataclass(frozen=True)
+class Case:
+    """A clock case pivoted on the support (Sec. 6.1, Fig. 1).
+
+    Parameters
+    ----------
+    mass : float
+        kg.
+    length : float
+        m, case pivot to case mass centre.
+    alpha : float
+        (radius of gyration about the case mass centre / length)².
+    c_pivot : float
+        N·s/m at the case mass centre, on the velocity relative to the support.
+    c_air : float
+        N·s/m at the case mass centre, on the absolute velocity.
+    offset : float
+        o, m: case pivot to pendulum pivot, measured down the case centre line.
+    """
+
+    mass: float
+    length: float
+    alpha: float
+    c_pivot: float
+    c_air: float
+    offset: float
+
+    def __post_init__(self):
+        _check_fields(self, ("mass", "length"), ("alpha", "c_pivot", "c_air", "offset"))
+
+
+@dataclass(frozen=True)
+class Support:
+    """The common support (beam and chairs) sliding horizontally (Secs. 4.1, 5.1).
+
+    Parameters
+    ----------
+    mass : float
+        kg, the total moving mass of the support (the paper's 2·m_sup for two clocks).
+    stiffness : float
+        N/m, total horizontal spring stiffness (2·k_sup).
+    damping : float
+        N·s/m, total damping on the support's absolute velocity (2·c_sup).
+    """
+
+    mass: float
+    stiffness: float
+    damping: float
+
+    def __post_init__(self):
+        _check_fields(self, ("mass",), ("stiffness", "damping"))
+
+
+@dataclass(frozen=True)
+class Clock:
+    """One clock: a pendulum and, optionally, the case it hangs in.
+
+    ``case=None`` means the case is clamped to the support (or, on a fixed support, to the
+    ground), so the pendulum pivot moves with the support.
+    """
+
+    pendulum: Pendulum
+    case: Case | None = None
+    name: str | None = None
+
+
+@dataclass(frozen=True)
+class System:
+    """N ≥ 1 clocks on a common support; ``support=None`` is a fixed (immovable) support.
+
+    Parameters
+    ----------
+    clocks : tuple of Clock
+        Clock 1, 2, … in order; coordinates are named after this order.
+    support : Support or None
+        The horizontally sliding support, or None for a fixed one.
+    gravity : float
+        g, m/s².
+    """
+
+    clocks: tuple[Clock, ...]
+    support: Support | None = None
+    gravity: float = STANDARD_GRAVITY
+
+    def __post_init__(self):
+        object.__setattr__(self, "clocks", tuple(self.clocks))
+        if not self.clocks:
+            raise InvalidSystemError("clock", "at least one clock is required")
+        object.__setattr__(self, "gravity",
+                           check_number("gravity", self.gravity, minimum=0.0, strict=True))
+        for number, clock in enumerate(self.clocks, start=1):
+            _check_underdamped(f"clock.{number}.pendulum", clock.pendulum, self.gravity)
+        _check_underdamped("reference pendulum (the clocks' average)",
+                           self.reference_pendulum, self.gravity)
+
+    @property
+    def n_clocks(self) -> int:
+        return len(self.clocks)
+
+    @property
+    def reference_pendulum(self) -> Pendulum:
+        """The average pendulum: each parameter is the clocks' arithmetic mean (Sec. 5.1).
+
+        On a fixed pivot it is the paper's *reference clock*; all ratios are relative to it.
+        """
+        return Pendulum(**{
+            f.name: sum(getattr(c.pendulum, f.name) for c in self.clocks) / self.n_clocks
+            for f in fields(Pendulum)
+        })
+
+
+def _check_underdamped(path: str, pendulum: Pendulum, gravity: float) -> None:
+    """0 < ω_decay < ω_n: γ_pend = arcsin(ω_decay/ω_n) must exist and v_P be finite (Eqs. 3, 8)."""
+    if pendulum.c_pivot + pendulum.c_air <= 0.0:
+        raise InvalidSystemError(
+            path, "c_pivot + c_air must be positive: without friction there is no limit cycle (Eq. 8)")
+    omega_n = pendulum.natural_frequency(gravity)
+    if pendulum.decay_rate >= omega_n:
+        raise InvalidSystemError(
+            path, f"damping too large: ω_decay = {pendulum.decay_rate:.6g} 1/s must be below "
+                  f"ω_n = {omega_n:.6g} rad/s (c_pivot + c_air < 2√(m²(1+α)g/e))")
