@@ -1,0 +1,106 @@
+"""The ``huygens-sync`` command: parse, call one function, print.
+
+Bad input (a system file that breaks a rule, an unknown preset) ends with one line on stderr
+naming the field and the rule, and exit status 2.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import NoReturn, Optional
+
+import typer
+
+from .analysis.analyze import analyze
+from .report.text import format_analysis, format_comparisons
+from .system.config import load_system, system_to_toml
+from .system.params import InvalidSystemError, System
+from .system.presets import preset, preset_description, preset_names
+
+app = typer.Typer(
+    help="Do coupled escapement-driven pendulum clocks synchronize? Senator (2006) and beyond.",
+    no_args_is_help=True, add_completion=False, pretty_exceptions_enable=False,
+)
+
+EXIT_BAD_INPUT = 2
+
+
+def _fail(message: str) -> NoReturn:
+    typer.echo(f"huygens-sync: error: {message}", err=True)
+    raise typer.Exit(EXIT_BAD_INPUT)
+
+
+def _system_from(system_file: Optional[Path], preset_name: Optional[str]) -> tuple[System, str]:
+    """The system named on the command line, and a label for it."""
+    if (system_file is None) == (preset_name is None):
+        _fail("give either a SYSTEM file or --preset NAME (see 'huygens-sync presets')")
+    try:
+        if preset_name is not None:
+            return preset(preset_name), f"preset {preset_name}"
+        return load_system(system_file), str(system_file)
+    except InvalidSystemError as error:
+        _fail(f"{system_file}: {error}" if error.path else str(error))
+    except ValueError as error:
+        _fail(str(error))
+
+
+@app.command("analyze")
+def analyze_command(
+    system_file: Optional[Path] = typer.Argument(None, metavar="[SYSTEM]", help="System file (TOML, SI units)."),
+    preset_name: Optional[str] = typer.Option(None, "--preset", "-p", help="Analyze a preset instead."),
+    as_json: bool = typer.Option(False, "--json", help="Print JSON instead of tables."),
+) -> None:
+    """Modes, escapement kicks, decay rates, constrained limit cycles and the prediction."""
+    system, label = _system_from(system_file, preset_name)
+    try:
+        result = analyze(system)
+    except InvalidSystemError as error:
+        _fail(f"{label}: {error}")
+    if as_json:
+        typer.echo(json.dumps(result.to_dict(), indent=2, ensure_ascii=False))
+    else:
+        typer.echo(format_analysis(result, label))
+
+
+@app.command("presets")
+def presets_command(
+    show: Optional[str] = typer.Option(None, "--show", metavar="NAME",
+                                       help="Print preset NAME as a system file to start from."),
+) -> None:
+    """List the paper's cases, or print one as a system file."""
+    if show is not None:
+        system, _ = _system_from(None, show)
+        typer.echo(system_to_toml(system, description=preset_description(show)), nl=False)
+        return
+    width = max(len(name) for name in preset_names())
+    for name in preset_names():
+        typer.echo(f"{name:<{width}}  {preset_description(name)}")
+
+
+@app.command("reproduce")
+def reproduce_command(
+    tables: bool = typer.Option(True, "--tables/--no-tables", help="Tables 1-3 and the quoted figures."),
+) -> None:
+    """Recompute the paper's Tables 1-3 and quoted figures beside the printed values.
+
+    Exits with status 1 if any entry misses its printed precision (errata are marked).
+    """
+    from .report.tables import all_comparisons
+
+    if not tables:
+        _fail("nothing to reproduce: only --tables exists so far")
+    comparisons = all_comparisons()
+    typer.echo(format_comparisons(comparisons))
+    if any(c.status == "MISS" for c in comparisons):
+        raise typer.Exit(1)
+
+
+def main() -> None:
+    """Console-script entry point."""
+    app(prog_name="huygens-sync")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,90 @@
+"""Plain-text tables for the terminal: an analysis, and the paper beside its recomputation."""
+
+from __future__ import annotations
+
+from collections import Counter
+
+from ..analysis.analyze import Analysis
+from .tables import Comparison
+
+
+def _table(header: list[str], rows: list[list[str]]) -> list[str]:
+    widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
+    line = lambda cells: "  " + "  ".join(c.ljust(w) for c, w in zip(cells, widths)).rstrip()
+    return [line(header), line(["-" * w for w in widths]), *(line(r) for r in rows)]
+
+
+def _vector(values) -> str:
+    return "{" + ", ".join(f"{v:+.5f}" for v in values) + "}"
+
+
+def format_analysis(analysis: Analysis, label: str) -> str:
+    """The analysis as readable tables (what ``huygens-sync analyze`` prints)."""
+    system, ref, names = analysis.system, analysis.reference, analysis.coordinates
+    support = "a sliding support" if system.support is not None else "a fixed support"
+    cases = sum(c.case is not None for c in system.clocks)
+    lines = [f"{label}: {system.n_clocks} clock(s), {cases} in pivoted cases, on {support}",
+             f"coordinates {{{', '.join(names)}}}", "",
+             "Reference clock (the average pendulum on a fixed pivot; Eqs. 3, 8, 9)",
+             f"  ω_n {ref.omega_n:.6g} rad/s   ω_decay {ref.omega_decay:.6g} 1/s   sin γ {ref.sin_gamma:.6g}"
+             f"   period {ref.period:.6g} s",
+             f"  v_P {ref.v_P:.6g} m/s   x_A {ref.x_A:.6g} m   Δv {ref.velocity_jump:.6g} m/s"
+             f"   return-map multiplier {ref.multiplier:.6g}", ""]
+
+    modes, damped = analysis.modes, analysis.damped
+    rows = []
+    for k in range(len(names)):
+        rows.append([str(k + 1), f"{modes.frequency_ratios[k]:.6f}",
+                     "clocklike" if modes.clocklike[k] else "support/case",
+                     modes.pendulum_phase[k], f"{damped.decay_ratios[k]:.4f}" + (" (overdamped)" if damped.overdamped[k] else ""),
+                     _vector(modes.scaled[:, k])])
+    lines += ["Modes (vectors normalised x'M_x x = N clocks; Eq. 12) and damped decay rates (Sec. 4.5)",
+              *_table(["mode", "ω/ω_n", "kind", "pendulums", "ω_decay/ω_decay,pend", "vector"], rows), ""]
+
+    changes = analysis.velocity_changes
+    pendulums = [names[i] for i in analysis.assembled.pendulum_index]
+    firing_rows = [[f"{p} alone", _vector(changes.single[i])] for i, p in enumerate(pendulums)]
+    if system.n_clocks > 1:
+        firing_rows.append(["all, same direction", _vector(changes.same)])
+    if changes.opposite is not None:
+        firing_rows.append(["opposite directions", _vector(changes.opposite)])
+    lines += ["Modal velocity change per firing, Δw/Δv over modes 1…n (Eq. 14)",
+              *_table(["escapement", "Δw/Δv"], firing_rows), "",
+              "Modal and coupling decay rates C_w = ω_decay(i,j)/ω_decay pend",
+              *("  " + _vector(row) for row in damped.coupling), ""]
+
+    constrained_rows = []
+    for k, motion in enumerate(analysis.constrained):
+        if motion.velocity is None:
+            constrained_rows.append([str(k + 1), "no limit cycle", ""])
+        else:
+            speeds = motion.pendulum_speeds(analysis.assembled)
+            constrained_rows.append([str(k + 1), _vector(motion.velocity), f"{speeds.mean():.5f}"])
+    lines += ["Modally constrained steady velocities {v_P(k)}_x / v_P (Sec. 4.6)",
+              *_table(["mode", "velocity components", "mean pendulum speed"], constrained_rows), ""]
+
+    p = analysis.prediction
+    ratio = lambda v: "—" if v is None else f"{v:.3g}"
+    lines += [f"Prediction: {p.verdict.upper()}  (mode {p.mode}, pendulums {p.pendulum_phase})",
+              f"  decay-rate ratio {ratio(p.decay_rate_ratio)}   speed ratio {ratio(p.speed_ratio)}"
+              f"   smallest constrained pendulum speed {ratio(p.min_pendulum_speed)} v_P",
+              f"  {p.reason}."]
+    return "\n".join(lines)
+
+
+def format_comparisons(comparisons: list[Comparison]) -> str:
+    """The paper's printed values beside the recomputation, grouped by table or section."""
+    lines = []
+    source = case = None
+    for c in comparisons:
+        if (c.source, c.case) != (source, case):
+            source, case = c.source, c.case
+            lines += ["", f"{source} — {case}",
+                      f"  {'item':<44} {'printed':>10} {'computed':>12} {'difference':>11}  status"]
+        lines.append(f"  {c.item:<44} {c.printed:>10} {c.computed:>12.6f} {c.difference:>+11.2e}  {c.status}")
+        if c.erratum:
+            lines.append(f"  {'':<44} erratum: {c.erratum}")
+    counts = Counter(c.status for c in comparisons)
+    lines += ["", f"{len(comparisons)} printed values: {counts['ok']} recompute to the printed precision, "
+                  f"{counts['erratum']} are known errata, {counts['MISS']} miss."]
+    return "\n".join(lines).lstrip("\n")
