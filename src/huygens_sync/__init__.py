@@ -1,1 +1,29 @@
-"""huygens-sync: do coupled escapement-driven pendulum clocks synchronize?"""
+"""huygens-sync: do coupled escapement-driven pendulum clocks synchronize?
+
+Describe clocks on a support once (:func:`load_system`, :func:`preset`, or the dataclasses),
+then :func:`analyze` forms Senator's (2006) related systems and predicts whether, and in
+which phase, the clocks synchronize.
+
+>>> import huygens_sync as hs
+>>> result = hs.analyze(hs.preset("table1-sluggish"))
+>>> result.prediction.verdict, result.prediction.mode, result.prediction.pendulum_phase
+('synchronize', 2, 'opposite')
+"""
+
+from ._warnings import HuygensSyncWarning
+from .analysis.analyze import Analysis, analyze
+from .analysis.predict import Prediction, PredictionThresholds
+from .system.assemble import AssembledSystem, assemble
+from .system.config import load_system, system_from_dict, system_to_toml
+from .system.dimensionless import CaseParameters, PaperParameters
+from .system.params import Case, Clock, InvalidSystemError, Pendulum, Support, System
+from .system.presets import preset, preset_names
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Analysis", "AssembledSystem", "Case", "CaseParameters", "Clock", "HuygensSyncWarning",
+    "InvalidSystemError", "PaperParameters", "Pendulum", "Prediction", "PredictionThresholds",
+    "Support", "System", "analyze", "assemble", "load_system", "preset", "preset_names",
+    "system_from_dict", "system_to_toml",
+]

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..system.assemble import AssembledSystem, assemble, check_oscillatory
+from ..system.assemble import AssembledSystem, assemble
 from ..system.dimensionless import PaperParameters
 from ..system.params import InvalidSystemError, System
 from .constrained import ConstrainedMotion, constrained_motion
@@ -102,12 +102,17 @@ def analyze(system: System, *, thresholds: PredictionThresholds = PredictionThre
     Raises
     ------
     InvalidSystemError
-        If the system is not oscillatory (fewer oscillating damped modes than clocks).
+        If the system is not oscillatory: a clocklike mode of the damped linear system is
+        overdamped, so that clock cannot swing (support and case modes may be overdamped).
     """
     assembled = assemble(system)
-    check_oscillatory(assembled)
     modes = undamped_modes(assembled)
     damped = damped_modes(assembled, modes)
+    stuck = [k + 1 for k in range(assembled.size) if modes.clocklike[k] and damped.overdamped[k]]
+    if stuck:
+        raise InvalidSystemError(
+            "damping", f"the system is not oscillatory: clocklike mode(s) {', '.join(map(str, stuck))} "
+                       f"of the damped linear system are overdamped")
     constrained = tuple(constrained_motion(assembled, modes.vectors[:, k]) for k in range(assembled.size))
     prediction = predict(decay_ratios=damped.decay_ratios, clocklike=modes.clocklike,
                          pendulum_phase=modes.pendulum_phase,

@@ -24,9 +24,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
-from .params import InvalidSystemError, Pendulum, System
+from .params import Pendulum, System
 
 
 @dataclass(frozen=True)
@@ -166,18 +165,3 @@ def state_matrix(assembled: AssembledSystem) -> np.ndarray:
     m_inv_k = np.linalg.solve(assembled.mass, assembled.stiffness)
     m_inv_c = np.linalg.solve(assembled.mass, assembled.damping)
     return np.block([[np.zeros((n, n)), np.eye(n)], [-m_inv_k, -m_inv_c]])
-
-
-def check_oscillatory(assembled: AssembledSystem) -> None:
-    """Raise unless the damped linear system has at least one oscillating mode per clock.
-
-    Support or case modes may be overdamped; the clocks' own modes may not, or no
-    escapement could keep them going.
-    """
-    eigenvalues = scipy.linalg.eigvals(state_matrix(assembled))
-    scale = np.abs(eigenvalues).max()
-    oscillating = int(np.sum(eigenvalues.imag > 1e-9 * scale))
-    if oscillating < assembled.n_clocks:
-        raise InvalidSystemError(
-            "damping", f"the system is not oscillatory: its damped linear system has "
-                       f"{oscillating} oscillating mode(s) for {assembled.n_clocks} clock(s)")

@@ -33,7 +33,6 @@ import tomllib
 from dataclasses import fields
 from typing import Any
 
-from .assemble import assemble, check_oscillatory
 from .params import Case, Clock, InvalidSystemError, Pendulum, Support, System, check_number
 
 _TABLES = {"pendulum": Pendulum, "case": Case, "support": Support}
@@ -72,9 +71,7 @@ def system_from_dict(data: dict[str, Any]) -> System:
     if not isinstance(raw_clocks, list) or not raw_clocks:
         raise InvalidSystemError("clock", "at least one [[clock]] table is required")
     clocks = tuple(_clock(f"clock.{k}", raw) for k, raw in enumerate(raw_clocks, start=1))
-    system = System(clocks=clocks, support=support, gravity=gravity)
-    check_oscillatory(assemble(system))
-    return system
+    return System(clocks=clocks, support=support, gravity=gravity)
 
 
 def _clock(path: str, raw: Any) -> Clock:
