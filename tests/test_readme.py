@@ -1,0 +1,41 @@
+"""The README's examples run as printed."""
+
+import re
+import tomllib
+from pathlib import Path
+
+import huygens_sync as hs
+
+README = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
+
+
+def _blocks(language):
+    return re.findall(rf"```{language}\n(.*?)```", README, flags=re.S)
+
+
+def test_system_file_example_is_valid():
+    (toml_text,) = _blocks("toml")
+    system = hs.system_from_dict(tomllib.loads(toml_text))
+    assert system.n_clocks == 1 and system.clocks[0].case is not None
+    hs.analyze(system)
+
+
+def test_python_example_runs_and_says_what_its_comments_say():
+    (code,) = _blocks("python")
+    namespace = {}
+    exec(compile(code, "README.md", "exec"), namespace)
+    assert namespace["result"].prediction.verdict == "synchronize"
+    assert (namespace["result"].prediction.mode, namespace["result"].prediction.pendulum_phase) == (4, "opposite")
+    assert abs(hs.PaperParameters.from_system(namespace["system"]).mu - 33.0) < 1e-9
+
+
+def test_quickstart_has_exactly_two_commands():
+    quickstart = README.split("## Quickstart", 1)[1].split("##", 1)[0]
+    (block,) = re.findall(r"```bash\n(.*?)```", quickstart, flags=re.S)
+    assert block.strip().splitlines() == ['pip install . && huygens-sync reproduce --tables',
+                                          'pip install ".[test]" && python -m pytest']
+
+
+def test_ci_runs_the_quickstart_test_command_verbatim():
+    ci = (Path(__file__).resolve().parent.parent / ".ci" / "run").read_text(encoding="utf-8")
+    assert '\npip install ".[test]" && python -m pytest\n' in ci
