@@ -14,10 +14,19 @@ from typing import NoReturn, Optional
 import typer
 
 from .analysis.analyze import analyze
+from .analysis.predict import PredictionThresholds
 from .report.text import format_analysis, format_comparisons
 from .system.config import load_system, system_to_toml
 from .system.params import InvalidSystemError, System
 from .system.presets import preset, preset_description, preset_names
+
+def _version(value: bool) -> None:
+    if value:
+        from . import __version__
+
+        typer.echo(f"huygens-sync {__version__}")
+        raise typer.Exit()
+
 
 app = typer.Typer(
     help="Do coupled escapement-driven pendulum clocks synchronize? Senator (2006) and beyond.",
@@ -25,6 +34,12 @@ app = typer.Typer(
 )
 
 EXIT_BAD_INPUT = 2
+
+
+@app.callback()
+def _main(version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                       help="Print the version and exit.")) -> None:
+    """Do coupled escapement-driven pendulum clocks synchronize? Senator (2006) and beyond."""
 
 
 def _fail(message: str) -> NoReturn:
@@ -51,11 +66,19 @@ def analyze_command(
     system_file: Optional[Path] = typer.Argument(None, metavar="[SYSTEM]", help="System file (TOML, SI units)."),
     preset_name: Optional[str] = typer.Option(None, "--preset", "-p", help="Analyze a preset instead."),
     as_json: bool = typer.Option(False, "--json", help="Print JSON instead of tables."),
+    decay_ratio: float = typer.Option(PredictionThresholds.decay_ratio, min=0.0,
+                                      help="Largest decay-rate ratio that favours a mode."),
+    speed_ratio: float = typer.Option(PredictionThresholds.speed_ratio, min=0.0,
+                                      help="Smallest constrained pendulum speed ratio that favours a mode."),
+    restart_speed: float = typer.Option(PredictionThresholds.restart_speed, min=0.0,
+                                        help="Constrained pendulum speed (units of v_P) below which a clock may stop."),
 ) -> None:
     """Modes, escapement kicks, decay rates, constrained limit cycles and the prediction."""
     system, label = _system_from(system_file, preset_name)
+    thresholds = PredictionThresholds(decay_ratio=decay_ratio, speed_ratio=speed_ratio,
+                                      restart_speed=restart_speed)
     try:
-        result = analyze(system)
+        result = analyze(system, thresholds=thresholds)
     except InvalidSystemError as error:
         _fail(f"{label}: {error}")
     if as_json:
@@ -97,9 +120,22 @@ def reproduce_command(
         raise typer.Exit(1)
 
 
-def main() -> None:
-    """Console-script entry point."""
-    app(prog_name="huygens-sync")
+def main() -> int:
+    """Console-script entry point: a usage error is one line on stderr too, with status 2."""
+    try:
+        code = app(prog_name="huygens-sync", standalone_mode=False)
+    except typer.Abort:
+        return 1
+    except Exception as error:
+        # click's (or typer's vendored click's) usage errors: the same across their versions
+        if not (hasattr(error, "format_message") and hasattr(error, "exit_code")):
+            raise
+        if type(error).__name__ == "NoArgsIsHelpError":
+            typer.echo(error.ctx.get_help())
+            return 0
+        typer.echo(f"huygens-sync: error: {error.format_message()}", err=True)
+        return error.exit_code
+    return code or 0
 
 
 if __name__ == "__main__":  # pragma: no cover
