@@ -6,9 +6,12 @@ Eq. 13); :attr:`UndampedModes.scaled` gives the paper's table normalisation
 ``x′M_x x = N`` for N clocks.  Each vector is signed so its first non-zero component is
 positive.
 
-A mode is *clocklike* when it moves the pendulums much more than the support and cases
-(Sec. 4.3): the N modes with the largest pendulum share ``Σ_i x_i²`` (unit-normalised) are
-the clocklike ones, one per clock.
+A mode is *clocklike* when it swings the pendulums much more than the support and cases
+(Sec. 4.3): the N modes in which the pendulums' own swing holds the largest share of the
+potential energy, ``xᵀ K_pend x / xᵀ K x``, are the clocklike ones, one per clock.  (Unlike
+the share of ``Σ x_i²`` this is not fooled by a light case swaying under a pendulum that stays
+put, where ``x_i`` is large only because it is measured relative to the case; unlike a share
+of kinetic energy it is not fooled by a light support carried along by the pendulums.)
 """
 
 from __future__ import annotations
@@ -64,7 +67,10 @@ def undamped_modes(assembled: AssembledSystem) -> UndampedModes:
     vectors = _canonical_degenerate(eigenvalues, vectors, mass)
     vectors = np.column_stack([_sign_first_positive(v) for v in vectors.T])
     pendulums = vectors[list(assembled.pendulum_index), :]
-    share = np.sum(pendulums**2, axis=0)
+    pendulum_energy = np.einsum("ik,ij,jk->k", vectors, assembled.pendulum_stiffness, vectors)
+    total_energy = np.einsum("ik,ij,jk->k", vectors, assembled.stiffness, vectors)
+    share = np.divide(pendulum_energy, total_energy, out=np.zeros_like(total_energy),
+                      where=total_energy > 0)   # a free support's rigid-body mode has none
     clocklike_set = set(np.argsort(-share, kind="stable")[: assembled.n_clocks])
     return UndampedModes(
         frequency_ratios=np.sqrt(np.clip(eigenvalues, 0.0, None)),

@@ -46,6 +46,9 @@ class AssembledSystem:
         Row i: the generalized impulse (N·s) of escapement i for a positive crossing.
     pendulum_index : tuple of int
         Position of each pendulum coordinate ``x_i`` in ``coordinates``.
+    pendulum_stiffness : ndarray, shape (n, n)
+        The pendulums' share of K (N/m): ``½ qᵀ pendulum_stiffness q`` is the potential energy
+        of the pendulums' own swing (their weight, raised by their rotation).
     momentum : ndarray, shape (n,)
         Total horizontal momentum is ``momentum · q̇`` (kg); it is a free invariant of the
         impulses only when the support moves.
@@ -61,6 +64,7 @@ class AssembledSystem:
     stiffness: np.ndarray
     impulses: np.ndarray
     pendulum_index: tuple[int, ...]
+    pendulum_stiffness: np.ndarray
     momentum: np.ndarray
     reference: Pendulum
     gravity: float
@@ -103,7 +107,7 @@ def assemble(system: System) -> AssembledSystem:
     index = {name: i for i, name in enumerate(names)}
     n = len(names)
     g = system.gravity
-    mass, damping, stiffness = (np.zeros((n, n)) for _ in range(3))
+    mass, damping, stiffness, pendulum_stiffness = (np.zeros((n, n)) for _ in range(4))
     momentum = np.zeros(n)
     impulses = np.zeros((system.n_clocks, n))
 
@@ -138,22 +142,24 @@ def assemble(system: System) -> AssembledSystem:
         turn = x / pend.length + case_turn
         j_pend = pend.mass * pend.alpha * pend.length**2
         mass += pend.mass * np.outer(velocity, velocity) + j_pend * np.outer(turn, turn)
-        stiffness += pend.mass * g * pend.length * np.outer(turn, turn)
+        pendulum_stiffness += pend.mass * g * pend.length * np.outer(turn, turn)
         damping += pend.c_pivot * np.outer(x, x) + pend.c_air * np.outer(velocity, velocity)
         momentum += pend.mass * velocity
         impulses[k - 1] = pend.impulse * x
 
+    stiffness += pendulum_stiffness
     if system.support is not None:
         mass += system.support.mass * np.outer(support, support)
         stiffness += system.support.stiffness * np.outer(support, support)
         damping += system.support.damping * np.outer(support, support)
         momentum += system.support.mass * support
 
-    for array in (mass, damping, stiffness, impulses, momentum):
+    for array in (mass, damping, stiffness, pendulum_stiffness, impulses, momentum):
         array.flags.writeable = False
     return AssembledSystem(
         coordinates=names, mass=mass, damping=damping, stiffness=stiffness, impulses=impulses,
         pendulum_index=tuple(index[f"x{k}"] for k in range(1, system.n_clocks + 1)),
+        pendulum_stiffness=pendulum_stiffness,
         momentum=momentum, reference=system.reference_pendulum, gravity=g,
         moving_support=system.support is not None,
     )

@@ -54,6 +54,8 @@ def load_system(path: str | os.PathLike) -> System:
             data = tomllib.load(handle)
     except OSError as error:
         raise InvalidSystemError("", f"cannot read {os.fspath(path)}: {error.strerror}") from None
+    except UnicodeDecodeError:
+        raise InvalidSystemError("", f"{os.fspath(path)} is not UTF-8 text") from None
     except tomllib.TOMLDecodeError as error:
         raise InvalidSystemError("", f"{os.fspath(path)} is not valid TOML: {error}") from None
     return system_from_dict(data)
@@ -135,4 +137,11 @@ def _toml_fields(obj) -> list[str]:
 
 
 def _toml_string(text: str) -> str:
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    """A TOML basic string: quotes, backslashes and control characters escaped."""
+    def escape(char: str) -> str:
+        if char in '"\\':
+            return "\\" + char
+        if ord(char) < 0x20 or ord(char) == 0x7F:
+            return f"\\u{ord(char):04x}"
+        return char
+    return '"' + "".join(escape(char) for char in text) + '"'

@@ -53,12 +53,16 @@ def check_number(path: str, value: object, *, minimum: float = -math.inf,
     """Return ``value`` as a float, or raise if it is not a finite number above ``minimum``."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise InvalidSystemError(path, f"must be a number, got {value!r}")
+    try:
+        value = float(value)
+    except OverflowError:
+        raise InvalidSystemError(path, "must be finite, got an integer too large for a float") from None
     if not math.isfinite(value):
         raise InvalidSystemError(path, f"must be finite, got {value!r}")
     if (strict and value <= minimum) or value < minimum:
         bound = "greater than" if strict else "at least"
         raise InvalidSystemError(path, f"must be {bound} {minimum:g}, got {value!r}")
-    return float(value)
+    return value
 
 
 def _check_fields(obj, positive: tuple[str, ...], non_negative: tuple[str, ...]) -> None:
