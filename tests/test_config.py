@@ -4,7 +4,7 @@ Two things are checked:
 
 1. Round trip: ``system_to_toml`` then ``load_system`` of the written file gives back an equal
    :class:`System`, for every preset (and for clock names and a description that need
-   escaping).
+   escaping, escapement limits and initial states).
 2. Every bad input raises :class:`InvalidSystemError` whose ``.path`` names the offending
    field (``clock.2.pendulum.mass``, ``support.damping``, ``gravity``, …) and whose ``.rule``
    says what is wrong.
@@ -26,14 +26,18 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Callable
 
+import numpy as np
 import pytest
 
 from huygens_sync.analysis.analyze import analyze
+from huygens_sync.system.assemble import coordinate_names
 from huygens_sync.system.config import load_system, system_from_dict, system_to_toml
 from huygens_sync.system.params import (
     STANDARD_GRAVITY,
     Case,
     Clock,
+    Escapement,
+    InitialState,
     InvalidSystemError,
     Pendulum,
     Support,
@@ -268,11 +272,11 @@ BAD_INPUTS: tuple[BadInput, ...] = (
     # ---- unknown keys at every level, near misses get a suggestion
     _bad("unknown-top-near", lambda: _renamed("gravity", "gravty"), "gravty", r"unknown key.*did you mean 'gravity'"),
     _bad("unknown-top-far", lambda: _added("colour", "red"), "colour",
-         r"unknown key.*allowed: gravity, support, clock, description"),
+         r"unknown key.*allowed: gravity, support, clock, description, initial"),
     _bad("unknown-clock-near", lambda: _renamed("clock.2.pendulum", "pendulm"), "clock.2.pendulm",
          r"unknown key.*did you mean 'pendulum'"),
     _bad("unknown-clock-far", lambda: _added("clock.1.colour", "red"), "clock.1.colour",
-         r"unknown key.*allowed: name, pendulum, case"),
+         r"unknown key.*allowed: name, pendulum, case, escapement"),
     _bad("unknown-pendulum-near", lambda: _renamed("clock.2.pendulum.mass", "masss"), "clock.2.pendulum.masss",
          r"unknown key.*did you mean 'mass'"),
     _bad("unknown-pendulum-far", lambda: _added("clock.1.pendulum.colour", "red"), "clock.1.pendulum.colour",
@@ -300,6 +304,36 @@ BAD_INPUTS: tuple[BadInput, ...] = (
     _bad("clock-not-array", lambda: with_value("clock", 5), "clock", r"at least one \[\[clock\]\]"),
     _bad("name-not-string", lambda: with_value("clock.1.name", 3), "clock.1.name", r"must be a string"),
     _bad("description-not-string", lambda: with_value("description", 3), "description", r"must be a string"),
+    # ---- escapement limit (Sec. 7.2)
+    _bad("min_speed-negative", lambda: with_value("clock.2.escapement", {"min_speed": -0.02}),
+         "clock.2.escapement.min_speed", NON_NEGATIVE),
+    _bad("min_speed-nan", lambda: with_value("clock.1.escapement", {"min_speed": math.nan}),
+         "clock.1.escapement.min_speed", FINITE),
+    _bad("min_speed-string", lambda: with_value("clock.1.escapement", {"min_speed": "0.02"}),
+         "clock.1.escapement.min_speed", NUMBER),
+    _bad("unknown-escapement-near", lambda: with_value("clock.2.escapement", {"min_sped": 0.02}),
+         "clock.2.escapement.min_sped", r"unknown key.*did you mean 'min_speed'"),
+    _bad("escapement-not-table", lambda: with_value("clock.1.escapement", 0.02), "clock.1.escapement",
+         r"must be a table"),
+    # ---- initial state: names are the system's coordinates (here x1, x2, u1, u2, y)
+    _bad("initial-unknown-coordinate", lambda: with_value("initial", {"displacement": {"x3": 0.003}}),
+         "initial.displacement.x3", r"unknown coordinate \(this system has x1, x2, u1, u2, y\)"),
+    _bad("initial-unknown-coordinate-fixed", lambda: with_value("initial", {"velocity": {"y": 0.01}},
+                                                               without("support")),
+         "initial.velocity.y", r"unknown coordinate \(this system has x1, x2, u1, u2\)"),
+    _bad("initial-value-string", lambda: with_value("initial", {"velocity": {"x2": "fast"}}),
+         "initial.velocity.x2", NUMBER),
+    _bad("initial-value-true", lambda: with_value("initial", {"displacement": {"u1": True}}),
+         "initial.displacement.u1", NUMBER),
+    _bad("initial-value-inf", lambda: with_value("initial", {"velocity": {"y": math.inf}}),
+         "initial.velocity.y", FINITE),
+    _bad("unknown-initial-near", lambda: with_value("initial", {"displacment": {"x1": 0.003}}),
+         "initial.displacment", r"unknown key.*did you mean 'displacement'"),
+    _bad("unknown-initial-far", lambda: with_value("initial", {"phase": 0.5}),
+         "initial.phase", r"unknown key.*allowed: displacement, velocity"),
+    _bad("initial-not-table", lambda: with_value("initial", 5), "initial", r"must be a table"),
+    _bad("initial-displacement-not-table", lambda: with_value("initial", {"displacement": [0.003]}),
+         "initial.displacement", r"must be a table"),
     # ---- files that cannot be read or parsed
     _bad("file-missing", lambda: None, "", r"cannot read .*No such file"),
     _bad("not-toml", lambda: "gravity = = 9.8\n[[clock]\n", "", r"is not valid TOML"),
@@ -405,6 +439,127 @@ def test_load_system_accepts_str_paths(tmp_path):
     file = tmp_path / "base.toml"
     file.write_text(to_toml(base_dict()), encoding="utf-8")
     assert load_system(str(file)) == load_system(file)
+
+
+# --------------------------------------------------------------------------------------
+# Tests: escapement limits and initial states
+# --------------------------------------------------------------------------------------
+
+def _with_extras(system: System) -> System:
+    """``system`` with a min_speed on its last clock and an initial state on its first and last
+    coordinates."""
+    first, last = system.coordinates[0], system.coordinates[-1]
+    clocks = (*system.clocks[:-1], replace(system.clocks[-1], escapement=Escapement(min_speed=0.02)))
+    initial = InitialState(displacement={first: 0.003, last: -1e-05}, velocity={last: 0.06})
+    return replace(system, clocks=clocks, initial=initial)
+
+
+@pytest.mark.parametrize("name", preset_names())
+def test_coordinates_are_the_assembled_names(name):
+    system = preset(name)
+    assert system.coordinates == coordinate_names(system)
+
+
+def test_coordinates_of_a_mixed_system():
+    """Case only on clock 2 of three, sliding support: u is numbered by clock, y comes last."""
+    pendulum, case = Pendulum(**PENDULUM), Case(**CASE)
+    system = System(clocks=(Clock(pendulum), Clock(pendulum, case), Clock(pendulum)),
+                    support=Support(**SUPPORT))
+    assert system.coordinates == ("x1", "x2", "x3", "u2", "y") == coordinate_names(system)
+
+
+@pytest.mark.parametrize("name", preset_names())
+def test_escapement_and_initial_round_trip(tmp_path, name):
+    system = _with_extras(preset(name))
+    file = tmp_path / f"{name}.toml"
+    file.write_text(system_to_toml(system), encoding="utf-8")
+    assert load_system(file) == system
+
+
+@pytest.mark.parametrize("name", preset_names())
+def test_defaults_write_no_escapement_or_initial_table(name):
+    text = system_to_toml(preset(name))
+    assert "escapement" not in text and "initial" not in text
+
+
+def test_written_tables_look_like_the_documented_schema():
+    system = replace(_with_extras(preset("table1-identical")), initial=InitialState(
+        displacement={"x1": 0.003}, velocity={"x2": 0.06}))
+    text = system_to_toml(system)
+    assert "[clock.escapement]\nmin_speed = 0.02\n" in text
+    assert text.endswith("\n[initial]\ndisplacement = { x1 = 0.003 }\nvelocity = { x2 = 0.06 }\n")
+
+
+def test_empty_initial_round_trips_as_an_initial_state(tmp_path):
+    system = replace(preset("fixed-pivot"), initial=InitialState())
+    file = tmp_path / "empty-initial.toml"
+    file.write_text(system_to_toml(system), encoding="utf-8")
+    assert load_system(file) == system and load_system(file).initial == InitialState()
+
+
+def test_escapement_and_initial_tables_from_a_file(tmp_path):
+    data = base_dict()
+    data["clock"][1]["escapement"] = {"min_speed": 0.02}
+    data["clock"][0]["escapement"] = {}  # every key is optional
+    data["initial"] = {"displacement": {"x1": 0.003, "y": 0}, "velocity": {"u2": 1}}
+    file = tmp_path / "extras.toml"
+    file.write_text(to_toml(data), encoding="utf-8")
+    system = load_system(file)
+    assert [c.escapement for c in system.clocks] == [Escapement(), Escapement(min_speed=0.02)]
+    assert system.initial == InitialState(displacement=(("x1", 0.003), ("y", 0.0)), velocity=(("u2", 1.0),))
+    assert isinstance(system.initial.velocity[0][1], float)
+
+
+def test_clock_keeps_positional_construction():
+    clock = Clock(Pendulum(**PENDULUM), Case(**CASE))
+    assert clock.case == Case(**CASE) and clock.name is None
+    assert clock.escapement == Escapement() and clock.escapement.min_speed == 0.0
+
+
+def test_escapement_rejects_bad_min_speed():
+    with pytest.raises(InvalidSystemError) as info:
+        Escapement(min_speed=-1e-9)
+    assert info.value.path == "min_speed" and "at least 0" in info.value.rule
+    assert Escapement(min_speed=1).min_speed == 1.0
+
+
+def test_initial_state_is_normalised_to_coordinate_order():
+    """A mapping and pairs in any order give the same hashable state, in coordinate order."""
+    a = InitialState(displacement={"y": 1.0, "u1": 2.0, "x10": 3.0, "x2": 4.0})
+    b = InitialState(displacement=[("x2", 4), ("x10", 3), ("y", 1), ("u1", 2)])
+    assert a == b and hash(a) == hash(b)
+    assert [name for name, _ in a.displacement] == ["x2", "x10", "u1", "y"]
+    assert a != InitialState(velocity=a.displacement)
+
+
+def test_initial_state_vectors():
+    state = InitialState(displacement={"x1": 0.003, "y": -0.001}, velocity={"u1": 0.06})
+    q0, v0 = state.vectors(("x1", "x2", "u1", "y"))
+    np.testing.assert_array_equal(q0, [0.003, 0.0, 0.0, -0.001])
+    np.testing.assert_array_equal(v0, [0.0, 0.0, 0.06, 0.0])
+    with pytest.raises(InvalidSystemError) as info:
+        state.vectors(("x1", "x2"))
+    assert info.value.path == "displacement.y"
+    assert info.value.rule == "unknown coordinate (this system has x1, x2)"
+
+
+@pytest.mark.parametrize("kwargs, path, rule", [
+    ({"velocity": {"x2": math.nan}}, "velocity.x2", FINITE),
+    ({"displacement": {"x1": "0.003"}}, "displacement.x1", NUMBER),
+    ({"displacement": {1: 0.003}}, "displacement", r"names must be strings"),
+    ({"velocity": [("x1", 0.1), ("x1", 0.2)]}, "velocity.x1", r"given more than once"),
+])
+def test_initial_state_rejects_bad_values(kwargs, path, rule):
+    with pytest.raises(InvalidSystemError) as info:
+        InitialState(**kwargs)
+    assert info.value.path == path and re.search(rule, info.value.rule)
+
+
+def test_system_rejects_initial_names_that_are_not_its_coordinates():
+    pendulum = Pendulum(**PENDULUM)
+    with pytest.raises(InvalidSystemError) as info:
+        System(clocks=(Clock(pendulum), Clock(pendulum)), initial=InitialState(velocity={"u1": 0.1}))
+    assert str(info.value) == "initial.velocity.u1: unknown coordinate (this system has x1, x2)"
 
 
 # --------------------------------------------------------------------------------------

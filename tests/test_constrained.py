@@ -30,7 +30,9 @@ def test_fig6_directions_order_the_speeds():
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.lists(st.floats(-3, 3), min_size=3, max_size=3).filter(lambda v: abs(v[0]) + abs(v[2]) > 1e-3),
+# components below 1e-9 are set to zero: a subnormal one would underflow when scaled
+@given(st.lists(st.floats(-3, 3).map(lambda v: 0.0 if abs(v) < 1e-9 else v), min_size=3, max_size=3)
+       .filter(lambda v: abs(v[0]) + abs(v[2]) > 1e-3),
        st.floats(1e-3, 1e3), st.booleans())
 def test_velocity_does_not_depend_on_length_or_sign_of_direction(direction, scale, flip):
     assembled = analyze(preset("table1-sluggish")).assembled

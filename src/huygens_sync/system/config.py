@@ -23,6 +23,11 @@ A system file (SI units)::
     c_pivot = 0.5
     c_air = 0.5
     offset = 0.2484              # m, case pivot to pendulum pivot
+    [clock.escapement]           # optional
+    min_speed = 0.02             # m/s, default 0: below this crossing speed it does not fire
+    [initial]                    # optional: where a simulation starts, zero if not given
+    displacement = { x1 = 0.003 }   # m, by coordinate name (System.coordinates)
+    velocity = { x2 = 0.06 }        # m/s
 """
 
 from __future__ import annotations
@@ -30,14 +35,15 @@ from __future__ import annotations
 import difflib
 import os
 import tomllib
-from dataclasses import fields
+from dataclasses import MISSING, fields
 from typing import Any
 
-from .params import Case, Clock, InvalidSystemError, Pendulum, Support, System, check_number
+from .params import (Case, Clock, Escapement, InitialState, InvalidSystemError, Pendulum,
+                     Support, System, check_number)
 
-_TABLES = {"pendulum": Pendulum, "case": Case, "support": Support}
-_TOP_KEYS = ("gravity", "support", "clock", "description")
-_CLOCK_KEYS = ("name", "pendulum", "case")
+_TOP_KEYS = ("gravity", "support", "clock", "description", "initial")
+_CLOCK_KEYS = ("name", "pendulum", "case", "escapement")
+_INITIAL_KEYS = ("displacement", "velocity")
 
 
 def load_system(path: str | os.PathLike) -> System:
@@ -73,7 +79,8 @@ def system_from_dict(data: dict[str, Any]) -> System:
     if not isinstance(raw_clocks, list) or not raw_clocks:
         raise InvalidSystemError("clock", "at least one [[clock]] table is required")
     clocks = tuple(_clock(f"clock.{k}", raw) for k, raw in enumerate(raw_clocks, start=1))
-    return System(clocks=clocks, support=support, gravity=gravity)
+    initial = _initial(data["initial"]) if "initial" in data else None
+    return System(clocks=clocks, support=support, gravity=gravity, initial=initial)
 
 
 def _clock(path: str, raw: Any) -> Clock:
@@ -85,16 +92,30 @@ def _clock(path: str, raw: Any) -> Clock:
     if name is not None and not isinstance(name, str):
         raise InvalidSystemError(f"{path}.name", f"must be a string, got {name!r}")
     case = _build(f"{path}.case", raw["case"], Case) if "case" in raw else None
-    return Clock(pendulum=_build(f"{path}.pendulum", raw["pendulum"], Pendulum), case=case, name=name)
+    escapement = (_build(f"{path}.escapement", raw["escapement"], Escapement)
+                  if "escapement" in raw else Escapement())
+    return Clock(pendulum=_build(f"{path}.pendulum", raw["pendulum"], Pendulum), case=case,
+                 name=name, escapement=escapement)
+
+
+def _initial(raw: Any) -> InitialState:
+    _require_table("initial", raw)
+    _reject_unknown("initial", raw, _INITIAL_KEYS)
+    for key, values in raw.items():
+        _require_table(f"initial.{key}", values)
+    try:
+        return InitialState(**raw)
+    except InvalidSystemError as error:
+        raise error.within("initial") from None
 
 
 def _build(path: str, raw: Any, cls):
+    """``cls(**raw)``; every field without a default is a required key."""
     _require_table(path, raw)
-    names = [f.name for f in fields(cls)]
-    _reject_unknown(path, raw, names)
-    for name in names:
-        if name not in raw:
-            raise InvalidSystemError(f"{path}.{name}", "missing (required key)")
+    _reject_unknown(path, raw, [f.name for f in fields(cls)])
+    for f in fields(cls):
+        if f.name not in raw and f.default is MISSING and f.default_factory is MISSING:
+            raise InvalidSystemError(f"{path}.{f.name}", "missing (required key)")
     try:
         return cls(**raw)
     except InvalidSystemError as error:
@@ -129,6 +150,14 @@ def system_to_toml(system: System, *, description: str | None = None) -> str:
         lines += ["[clock.pendulum]", *_toml_fields(clock.pendulum)]
         if clock.case is not None:
             lines += ["[clock.case]", *_toml_fields(clock.case)]
+        if clock.escapement != Escapement():
+            lines += ["[clock.escapement]", *_toml_fields(clock.escapement)]
+    if system.initial is not None:
+        lines += ["", "[initial]"]
+        for f in fields(system.initial):
+            if values := getattr(system.initial, f.name):
+                pairs = ", ".join(f"{name} = {value!r}" for name, value in values)
+                lines.append(f"{f.name} = {{ {pairs} }}")
     return "\n".join(lines) + "\n"
 
 

@@ -14,14 +14,19 @@
 
 A clock without a case has its pendulum pivoted directly on the support (the paper's
 three-degree-of-freedom model, Eq. 15); a clock with a case is the five-degree-of-freedom
-model of Fig. 1 (Eqs. 16-17).  Every field is checked when the object is made: a bad value
-raises :class:`InvalidSystemError`, which names the field and the rule it breaks.
+model of Fig. 1 (Eqs. 16-17).  Each clock's escapement may need a minimum crossing speed
+to fire (Sec. 7.2), and a system may carry the initial state a simulation starts from.
+Every field is checked when the object is made: a bad value raises
+:class:`InvalidSystemError`, which names the field and the rule it breaks.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field, fields
+
+import numpy as np
 
 STANDARD_GRAVITY = 9.80665
 """m/s², the default gravitational acceleration."""
@@ -168,16 +173,105 @@ class Support:
 
 
 @dataclass(frozen=True)
+class Escapement:
+    """When an escapement fires (Sec. 7.2).
+
+    Parameters
+    ----------
+    min_speed : float
+        m/s, at least 0: the escapement fires at a zero crossing only if the pendulum's
+        mass-centre speed relative to its case is at least this.  The default 0 means it
+        always fires.
+    """
+
+    min_speed: float = 0.0
+
+    def __post_init__(self):
+        _check_fields(self, (), ("min_speed",))
+
+
+@dataclass(frozen=True)
 class Clock:
-    """One clock: a pendulum and, optionally, the case it hangs in.
+    """One clock: a pendulum, optionally the case it hangs in, and its escapement.
 
     ``case=None`` means the case is clamped to the support (or, on a fixed support, to the
-    ground), so the pendulum pivot moves with the support.
+    ground), so the pendulum pivot moves with the support.  The default escapement always
+    fires.
     """
 
     pendulum: Pendulum
     case: Case | None = None
     name: str | None = None
+    escapement: Escapement = field(default_factory=Escapement)
+
+
+CoordinateValues = tuple[tuple[str, float], ...]
+"""(coordinate name, value) pairs, in the order of :attr:`System.coordinates`."""
+
+
+@dataclass(frozen=True)
+class InitialState:
+    """Where a simulation starts: displacements and velocities by coordinate name.
+
+    Coordinates that are not given start at zero.  Either field may be given as a mapping or
+    as (name, value) pairs; it is stored as pairs in coordinate order (``x1 … xN``, ``u<k>``,
+    ``y``), so equal contents give equal, hashable objects.  Whether the names are
+    coordinates of a system is checked by :class:`System`.
+
+    Parameters
+    ----------
+    displacement : mapping or pairs of str to float
+        m, e.g. ``{"x1": 0.003}``.
+    velocity : mapping or pairs of str to float
+        m/s.
+    """
+
+    displacement: CoordinateValues = ()
+    velocity: CoordinateValues = ()
+
+    def __post_init__(self):
+        for name in ("displacement", "velocity"):
+            object.__setattr__(self, name, _coordinate_values(name, getattr(self, name)))
+
+    def vectors(self, coordinates: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+        """q₀ (m) and q̇₀ (m/s) over ``coordinates``, zero where no value is given.
+
+        Raises
+        ------
+        InvalidSystemError
+            If a name is not one of ``coordinates``; the path is e.g. ``displacement.x3``.
+        """
+        index = {name: i for i, name in enumerate(coordinates)}
+        q0, v0 = np.zeros(len(index)), np.zeros(len(index))
+        for label, values, vector in (("displacement", self.displacement, q0),
+                                      ("velocity", self.velocity, v0)):
+            for name, value in values:
+                if name not in index:
+                    raise InvalidSystemError(
+                        f"{label}.{name}",
+                        f"unknown coordinate (this system has {', '.join(coordinates)})")
+                vector[index[name]] = value
+        return q0, v0
+
+
+def _coordinate_values(label: str, values: Mapping[str, float] | Iterable[tuple[str, float]]
+                       ) -> CoordinateValues:
+    """``values`` checked (string names, each once, finite numbers) and put in coordinate order."""
+    checked: dict[str, float] = {}
+    for name, value in (values.items() if isinstance(values, Mapping) else values):
+        if not isinstance(name, str):
+            raise InvalidSystemError(label, f"coordinate names must be strings, got {name!r}")
+        if name in checked:
+            raise InvalidSystemError(f"{label}.{name}", "given more than once")
+        checked[name] = check_number(f"{label}.{name}", value)
+    return tuple(sorted(checked.items(), key=lambda item: _coordinate_order(item[0])))
+
+
+def _coordinate_order(name: str) -> tuple[int, int, str]:
+    """Sort key for the order of :attr:`System.coordinates`: x1 … xN, u<k>, y, then others."""
+    number = name[1:]
+    return ({"x": 0, "u": 1, "y": 2}.get(name[:1], 3),
+            int(number) if number.isdecimal() else 0, name)
 
 
 @dataclass(frozen=True)
@@ -192,11 +286,15 @@ class System:
         The horizontally sliding support, or None for a fixed one.
     gravity : float
         g, m/s².
+    initial : InitialState or None
+        Where a simulation starts; every name must be one of :attr:`coordinates`.  None (and
+        any coordinate it leaves out) means zero.
     """
 
     clocks: tuple[Clock, ...]
     support: Support | None = None
     gravity: float = STANDARD_GRAVITY
+    initial: InitialState | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "clocks", tuple(self.clocks))
@@ -208,10 +306,28 @@ class System:
             _check_underdamped(f"clock.{number}.pendulum", clock.pendulum, self.gravity)
         _check_underdamped("reference pendulum (the clocks' average)",
                            self.reference_pendulum, self.gravity)
+        if self.initial is not None:
+            try:
+                self.initial.vectors(self.coordinates)
+            except InvalidSystemError as error:
+                raise error.within("initial") from None
 
     @property
     def n_clocks(self) -> int:
         return len(self.clocks)
+
+    @property
+    def coordinates(self) -> tuple[str, ...]:
+        """Names of the coordinates (all displacements, m), in the order of the matrices.
+
+        Pendulums ``x1 … xN``, then ``u<k>`` for each clock k with a case, then ``y`` if the
+        support moves.
+        """
+        names = [f"x{k}" for k in range(1, self.n_clocks + 1)]
+        names += [f"u{k}" for k, clock in enumerate(self.clocks, start=1) if clock.case is not None]
+        if self.support is not None:
+            names.append("y")
+        return tuple(names)
 
     @property
     def reference_pendulum(self) -> Pendulum:
