@@ -2,7 +2,8 @@
 
 Describe clocks on a support once (:func:`load_system`, :func:`preset`, or the dataclasses),
 then :func:`analyze` forms Senator's (2006) related systems and predicts whether, and in
-which phase, the clocks synchronize.
+which phase, the clocks synchronize; :func:`simulate` runs the full impulsive model exactly
+and says what really happens.
 
 >>> import huygens_sync as hs
 >>> result = hs.analyze(hs.preset("table1-sluggish"))
@@ -13,17 +14,20 @@ which phase, the clocks synchronize.
 from ._warnings import HuygensSyncWarning
 from .analysis.analyze import Analysis, analyze
 from .analysis.predict import Prediction, PredictionThresholds
+from .simulate.diagnostics import Diagnostics, LockTolerances
+from .simulate.run import Simulation, simulate
 from .system.assemble import AssembledSystem, assemble
 from .system.config import load_system, system_from_dict, system_to_toml
 from .system.dimensionless import CaseParameters, PaperParameters
-from .system.params import Case, Clock, InvalidSystemError, Pendulum, Support, System
+from .system.params import Case, Clock, Escapement, InitialState, InvalidSystemError, Pendulum, Support, System
 from .system.presets import preset, preset_names
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "Analysis", "AssembledSystem", "Case", "CaseParameters", "Clock", "HuygensSyncWarning",
-    "InvalidSystemError", "PaperParameters", "Pendulum", "Prediction", "PredictionThresholds",
-    "Support", "System", "analyze", "assemble", "load_system", "preset", "preset_names",
-    "system_from_dict", "system_to_toml",
+    "Analysis", "AssembledSystem", "Case", "CaseParameters", "Clock", "Diagnostics", "Escapement",
+    "HuygensSyncWarning", "InitialState", "InvalidSystemError", "LockTolerances", "PaperParameters",
+    "Pendulum", "Prediction", "PredictionThresholds", "Simulation", "Support", "System", "analyze",
+    "assemble", "load_system", "preset", "preset_names", "simulate", "system_from_dict",
+    "system_to_toml",
 ]

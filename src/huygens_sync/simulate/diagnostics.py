@@ -1,0 +1,282 @@
+"""What a simulated run did: per-clock rates and amplitudes, phases, lock and its kind.
+
+Everything is computed from the records alone (:class:`CrossingRecord`, :class:`PeakRecord`).
+A clock's phase advances by π at each of its zero crossings (0 mod 2π at a crossing with
+positive velocity, π at a negative one); phase differences are measured at the crossings of
+clock k against clock 1's phase, linearly interpolated between its crossings.  Steady-state
+quantities are taken over a final window, ``[t_end − window_fraction·(t_end − t_start), t_end]``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..analysis.reference import ReferenceClock
+from .record import CrossingRecord, PeakRecord
+
+SECONDS_PER_DAY = 86400.0
+
+
+@dataclass(frozen=True)
+class LockTolerances:
+    """When clocks count as locked, and in which state.
+
+    Attributes
+    ----------
+    phase_deg : float
+        Each phase difference must stay within ± this of its window mean, degrees: over the
+        window its peak-to-peak variation is at most ``2·phase_deg``.  Default 5°.
+    frequency : float
+        Largest relative spread (max − min)/mean of the clocks' window frequencies in lock,
+        dimensionless.  Default 1e-4.
+    state_deg : float
+        A locked pair with |Δφ| within this of 180° is anti-phase; locked clocks with every
+        |Δφ| within this of 0° are in-phase, degrees.  Default 20°.
+    """
+
+    phase_deg: float = 5.0
+    frequency: float = 1e-4
+    state_deg: float = 20.0
+
+
+def _json_float(value: float | None) -> float | None:
+    return None if value is None or not math.isfinite(value) else float(value)
+
+
+@dataclass(frozen=True)
+class ClockDiagnostics:
+    """One clock over the run.
+
+    Attributes
+    ----------
+    coordinate : str
+        Name of the clock's pendulum coordinate.
+    firings : int
+        Escapement firings over the run (fired crossings with t_start ≤ t ≤ t_end).
+    frequency_ratio : float
+        ω/ω_n over the window, ω = π·(n − 1)/(t_last − t_first) from its n crossings there
+        (rad/s over rad/s); nan with fewer than 2 crossings in the window.
+    peak_speed_ratio : float
+        Mean post-firing speed of its fired crossings in the window over v_P; nan if none.
+    amplitude_ratio : float
+        Mean |x| at its turning points in the window over x_A; nan if no peaks there.
+    stopped : bool
+        No fired crossing, or fewer than 2 crossings, in the window.
+    stopped_time : float or None
+        If stopped: time of the first non-fired crossing after its last firing, or the last
+        firing's time if it has no later crossing, or t_start if it never fired, s.
+    """
+
+    coordinate: str
+    firings: int
+    frequency_ratio: float
+    peak_speed_ratio: float
+    amplitude_ratio: float
+    stopped: bool
+    stopped_time: float | None
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict (nan → None)."""
+        return {"coordinate": self.coordinate, "firings": int(self.firings),
+                "frequency_ratio": _json_float(self.frequency_ratio),
+                "peak_speed_ratio": _json_float(self.peak_speed_ratio),
+                "amplitude_ratio": _json_float(self.amplitude_ratio),
+                "stopped": bool(self.stopped), "stopped_time": _json_float(self.stopped_time)}
+
+
+@dataclass(frozen=True)
+class SyncDiagnostics:
+    """The clocks together.
+
+    Attributes
+    ----------
+    state : str
+        ``anti-phase``, ``in-phase``, ``locked`` (in lock, neither), ``drifting`` or
+        ``stopped`` (any clock stopped); a single clock is ``running`` or ``stopped``.
+    locked : bool
+        Whether the clocks are phase- and frequency-locked over the window (False for one clock).
+    phase_difference_deg : tuple of float
+        Clocks 2..N minus clock 1, mean over the window wrapped into (−180, 180], degrees;
+        nan where no sample falls in the window.
+    lock_time : float or None
+        Earliest phase-difference sample time from which every phase difference stays within
+        ± phase_deg of its window mean to the end, s; None if not locked.
+    rate_seconds_per_day : float or None
+        (ω_sync/ω_nd − 1)·86400, s/day, ω_sync the mean of the clocks' window frequencies:
+        positive = the clocks gain on the uncoupled reference clock.  None if any clock stopped.
+    """
+
+    state: str
+    locked: bool
+    phase_difference_deg: tuple[float, ...]
+    lock_time: float | None
+    rate_seconds_per_day: float | None
+
+    def to_dict(self, period: float) -> dict:
+        """JSON-ready dict; ``lock_time_periods`` is lock_time/``period`` (period in s)."""
+        return {"state": self.state, "locked": bool(self.locked),
+                "phase_difference_deg": [_json_float(d) for d in self.phase_difference_deg],
+                "lock_time_periods": None if self.lock_time is None else float(self.lock_time / period),
+                "rate_seconds_per_day": _json_float(self.rate_seconds_per_day)}
+
+
+@dataclass(frozen=True)
+class Diagnostics:
+    """Per-clock and joint diagnostics, and the window (t0, t1) they use, s."""
+
+    clocks: tuple[ClockDiagnostics, ...]
+    sync: SyncDiagnostics
+    window: tuple[float, float]
+
+    def to_dict(self, period: float) -> dict:
+        """JSON-ready dict: ``clocks``, ``sync`` (see :meth:`SyncDiagnostics.to_dict`), ``window``."""
+        return {"clocks": [c.to_dict() for c in self.clocks], "sync": self.sync.to_dict(period),
+                "window": [float(self.window[0]), float(self.window[1])]}
+
+
+def wrap_degrees(values) -> np.ndarray:
+    """Angles in degrees wrapped into (−180, 180] (congruent mod 360)."""
+    wrapped = 180.0 - np.mod(180.0 - np.asarray(values, dtype=float), 360.0)
+    return np.where(wrapped <= -180.0, wrapped + 360.0, wrapped)
+
+
+def _phase_of(crossings: CrossingRecord) -> tuple[np.ndarray, np.ndarray]:
+    order = np.argsort(crossings.time, kind="stable")
+    times = np.asarray(crossings.time, dtype=float)[order]
+    if len(times) == 0:
+        return times, np.empty(0)
+    start = 0.0 if crossings.direction[order[0]] > 0 else math.pi
+    return times, start + math.pi * np.arange(len(times))
+
+
+def clock_phases(crossings: CrossingRecord, n_clocks: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Per clock, its crossing times (s) and unwrapped phase there (rad).
+
+    Each crossing advances the phase by π; it is 0 (mod 2π) at the clock's first crossing if
+    that has direction +1, π if −1.
+    """
+    return [_phase_of(crossings.of_clock(k)) for k in range(n_clocks)]
+
+
+def phase_difference(crossings: CrossingRecord, clock: int, *,
+                     reference_clock: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Phase of ``clock`` minus phase of ``reference_clock`` at the crossings of ``clock``.
+
+    The reference phase is linearly interpolated between its crossings; times outside its
+    crossing span are dropped.  Returns (times in s, difference in degrees, unwrapped:
+    continuous along the run, defined up to one multiple of 360°; wrap with :func:`wrap_degrees`).
+    """
+    times, phase = _phase_of(crossings.of_clock(clock))
+    ref_times, ref_phase = _phase_of(crossings.of_clock(reference_clock))
+    if len(ref_times) == 0:
+        return np.empty(0), np.empty(0)
+    keep = (times >= ref_times[0]) & (times <= ref_times[-1])
+    times = times[keep]
+    return times, np.degrees(phase[keep] - np.interp(times, ref_times, ref_phase))
+
+
+def _mean_or_nan(values: np.ndarray) -> float:
+    return float(np.mean(values)) if len(values) else math.nan
+
+
+def _clock(crossings: CrossingRecord, peaks: PeakRecord, k: int, coordinate: str, t_start: float,
+           window: tuple[float, float], reference: ReferenceClock) -> tuple[ClockDiagnostics, float]:
+    own = crossings.of_clock(k)
+    t0, t1 = window
+    in_run = (own.time >= t_start) & (own.time <= t1)
+    in_window = (own.time >= t0) & (own.time <= t1)
+    times = own.time[in_window]
+    span = float(times[-1] - times[0]) if len(times) >= 2 else 0.0
+    omega = math.pi * (len(times) - 1) / span if span > 0 else math.nan
+    fired_in_window = own.fired & in_window
+    stopped = not fired_in_window.any() or len(times) < 2
+    stopped_time = None
+    if stopped:
+        fired_times = own.time[own.fired & in_run]
+        if len(fired_times) == 0:
+            stopped_time = float(t_start)
+        else:
+            last = fired_times[-1]
+            later = own.time[(own.time > last) & ~own.fired & in_run]
+            stopped_time = float(later[0] if len(later) else last)
+    mask = (peaks.clock == k) & (peaks.time >= t0) & (peaks.time <= t1)
+    diag = ClockDiagnostics(
+        coordinate=coordinate, firings=int(np.count_nonzero(own.fired & in_run)),
+        frequency_ratio=omega / reference.omega_n,
+        peak_speed_ratio=_mean_or_nan(own.speed_after[fired_in_window]) / reference.v_P,
+        amplitude_ratio=_mean_or_nan(np.abs(peaks.value[mask])) / reference.x_A,
+        stopped=stopped, stopped_time=stopped_time)
+    return diag, omega
+
+
+def diagnose(crossings: CrossingRecord, peaks: PeakRecord, *, coordinates: tuple[str, ...],
+             t_start: float, t_end: float, reference: ReferenceClock, window_fraction: float = 0.1,
+             tolerances: LockTolerances = LockTolerances()) -> Diagnostics:
+    """Diagnose a run of ``len(coordinates)`` clocks from its records.
+
+    Parameters
+    ----------
+    crossings, peaks : CrossingRecord, PeakRecord
+        The run's records (clock indices 0-based, in the order of ``coordinates``).
+    coordinates : tuple of str
+        The pendulum coordinate names, one per clock.
+    t_start, t_end : float
+        The run's span, s.
+    reference : ReferenceClock
+        The uncoupled clock whose ω_n, ω_nd, v_P and x_A scale the results.
+    window_fraction : float
+        Final fraction of the run over which steady-state quantities are taken (0, 1].
+    tolerances : LockTolerances
+        What counts as locked, in-phase, anti-phase.
+    """
+    if not coordinates:
+        raise ValueError("diagnose needs at least one clock")
+    if not t_end > t_start:
+        raise ValueError(f"t_end ({t_end}) must exceed t_start ({t_start})")
+    if not 0.0 < window_fraction <= 1.0:
+        raise ValueError(f"window_fraction must be in (0, 1], got {window_fraction}")
+    window = (t_end - window_fraction * (t_end - t_start), float(t_end))
+    results = [_clock(crossings, peaks, k, name, t_start, window, reference)
+               for k, name in enumerate(coordinates)]
+    clocks = tuple(r[0] for r in results)
+    omegas = np.array([r[1] for r in results])
+    any_stopped = any(c.stopped for c in clocks)
+    rate = None if any_stopped else float((omegas.mean() / reference.omega_nd - 1.0) * SECONDS_PER_DAY)
+    if len(clocks) == 1:
+        state = "stopped" if any_stopped else "running"
+        return Diagnostics(clocks, SyncDiagnostics(state, False, (), None, rate), window)
+
+    series = [phase_difference(crossings, k) for k in range(1, len(clocks))]
+    series = [(t[t <= window[1]], d[t <= window[1]]) for t, d in series]
+    in_window = [d[t >= window[0]] for t, d in series]
+    means = [_mean_or_nan(d) for d in in_window]
+    phase_ok = all(len(d) and np.ptp(d) <= 2.0 * tolerances.phase_deg for d in in_window)
+    frequency_ok = (not any_stopped and bool(np.all(np.isfinite(omegas)))
+                    and np.ptp(omegas) <= tolerances.frequency * abs(omegas.mean()))
+    locked = bool(not any_stopped and phase_ok and frequency_ok)
+    wrapped = tuple(float(wrap_degrees(m)) if math.isfinite(m) else math.nan for m in means)
+
+    lock_time = None
+    if locked:
+        last_bad = -math.inf
+        for (t, d), m in zip(series, means):
+            bad = np.abs(d - m) > tolerances.phase_deg
+            if bad.any():
+                last_bad = max(last_bad, float(t[bad][-1]))
+        after = np.concatenate([t[t > last_bad] for t, _ in series])
+        lock_time = float(after.min()) if len(after) else last_bad  # the last sample was out of band
+
+    if any_stopped:
+        state = "stopped"
+    elif not locked:
+        state = "drifting"
+    elif all(abs(d) <= tolerances.state_deg for d in wrapped):
+        state = "in-phase"
+    elif len(clocks) == 2 and abs(wrapped[0]) >= 180.0 - tolerances.state_deg:
+        state = "anti-phase"
+    else:
+        state = "locked"
+    return Diagnostics(clocks, SyncDiagnostics(state, locked, wrapped, lock_time, rate), window)

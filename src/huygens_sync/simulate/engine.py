@@ -1,0 +1,83 @@
+"""Drive the compiled loop over a whole run: buffers, chunks, progress.
+
+:func:`run_flow` is the bridge between numpy and :mod:`.kernel`: it allocates the record
+buffers, calls :func:`.kernel.advance` chunk by chunk (so a caller can show progress and a
+buffer never needs to hold the whole run at once) and concatenates what was recorded.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from . import kernel
+from .flow import Flow
+from .record import CrossingRecord, PeakRecord
+
+CHUNKS = 100
+"""A run is cut into about this many kernel calls (more only if a buffer fills)."""
+
+
+@dataclass(frozen=True)
+class RawRun:
+    """What the loop recorded, in SI units."""
+
+    crossings: CrossingRecord
+    peaks: PeakRecord
+    sample_times: np.ndarray
+    samples: np.ndarray
+    final_state: np.ndarray
+    final_side: np.ndarray
+
+
+def initial_sides(flow: Flow, z0: np.ndarray) -> np.ndarray:
+    """±1 for the side of zero each pendulum starts on; at zero, the side it moves to; else 0."""
+    n = len(z0) // 2
+    x = z0[flow.pendulum_index]
+    v = z0[n + flow.pendulum_index]
+    return np.where(x != 0.0, np.sign(x), np.sign(v)).astype(np.int64)
+
+
+def run_flow(flow: Flow, z0: np.ndarray, t_end: float, *, min_speed: np.ndarray, window: float,
+             peak_from: float, sample_times: np.ndarray, crossings_per_second: float,
+             progress: Callable[[float], None] | None = None) -> RawRun:
+    """Run ``flow`` from state ``z0`` at t = 0 to ``t_end`` seconds.
+
+    ``crossings_per_second`` sizes the buffers (a low guess costs extra calls, not records).
+    ``progress`` is called with the fraction of simulated time done after each chunk.
+    """
+    z = np.array(z0, dtype=np.float64)
+    side = initial_sides(flow, z)
+    clocks = len(flow.pendulum_index)
+    sample_times = np.asarray(sample_times, dtype=np.float64)
+    chunk = t_end / CHUNKS
+    capacity = int(1.25 * crossings_per_second * chunk) + 4 * clocks + 16
+    sample_capacity = min(len(sample_times), max(int(4 * len(sample_times) / CHUNKS), 64))
+    c_bufs = [np.empty(capacity, np.float64), np.empty(capacity, np.int32),
+              np.empty(capacity, np.int8), np.empty(capacity, np.float64),
+              np.empty(capacity, np.float64), np.empty(capacity, np.bool_)]
+    p_bufs = [np.empty(capacity, np.float64), np.empty(capacity, np.int32), np.empty(capacity, np.float64)]
+    s_state = np.empty((max(sample_capacity, 1), len(z)))
+    crossings, peaks, samples = [], [], []
+    counters = np.zeros(4, dtype=np.int64)
+    if len(sample_times) and sample_times[0] <= 0.0:
+        samples.append(z[None, :].copy())
+        counters[3] = 1
+    clock = np.zeros(2)                      # time, s, and its Kahan carry
+    while clock[0] < t_end:
+        t = clock[0]
+        t_stop = t_end if t_end - t < 1.5 * chunk else t + chunk
+        kernel.advance(flow.matrix, flow.step_map, flow.step, flow.inverse_factorials,
+                              flow.jumps, flow.pendulum_index, min_speed, window, peak_from,
+                              sample_times, z, side, clock, t_stop, counters, *c_bufs, *p_bufs, s_state)
+        crossings.append(CrossingRecord(*(b[: counters[0]].copy() for b in c_bufs)))
+        peaks.append(PeakRecord(*(b[: counters[1]].copy() for b in p_bufs)))
+        samples.append(s_state[: counters[2]].copy())
+        counters[:3] = 0
+        if progress is not None:
+            progress(min(clock[0] / t_end, 1.0))
+    return RawRun(crossings=CrossingRecord.concatenate(crossings), peaks=PeakRecord.concatenate(peaks),
+                  sample_times=sample_times, samples=np.concatenate(samples) if samples else np.empty((0, len(z))),
+                  final_state=z, final_side=side)

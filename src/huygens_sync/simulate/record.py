@@ -1,0 +1,84 @@
+"""What a simulation records: every zero crossing of every pendulum, and turning points.
+
+The records are plain columns (numpy arrays of equal length), sorted by time.  They are the
+raw material of the diagnostics (phases, lock, rates) and of the plots.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class CrossingRecord:
+    """Zero crossings of the pendulums, in time order.
+
+    Attributes
+    ----------
+    time : ndarray of float
+        Crossing time, s.
+    clock : ndarray of int
+        0-based index of the clock whose pendulum crossed.
+    direction : ndarray of int8
+        +1 for a crossing with positive velocity (phase 0 of that clock), −1 for negative (phase π).
+    speed_before, speed_after : ndarray of float
+        |ẋ| of that pendulum (relative to its case) just before and just after, m/s.  Equal
+        when the escapement did not fire.
+    fired : ndarray of bool
+        Whether the escapement fired (it does not below its ``min_speed``, Sec. 7.2).
+    """
+
+    time: np.ndarray
+    clock: np.ndarray
+    direction: np.ndarray
+    speed_before: np.ndarray
+    speed_after: np.ndarray
+    fired: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.time)
+
+    def of_clock(self, clock: int) -> CrossingRecord:
+        """The crossings of one clock (0-based)."""
+        mask = self.clock == clock
+        return CrossingRecord(*(getattr(self, name)[mask] for name in _CROSSING_FIELDS))
+
+    @staticmethod
+    def concatenate(parts: list[CrossingRecord]) -> CrossingRecord:
+        return CrossingRecord(*(np.concatenate([getattr(p, name) for p in parts]) if parts
+                                else np.empty(0, dtype) for name, dtype in _CROSSING_DTYPES.items()))
+
+
+@dataclass(frozen=True)
+class PeakRecord:
+    """Turning points (ẋ = 0) of the pendulums, recorded from a chosen time on.
+
+    Attributes
+    ----------
+    time : ndarray of float
+        s.
+    clock : ndarray of int
+        0-based clock index.
+    value : ndarray of float
+        The pendulum displacement x at the turning point (signed), m.
+    """
+
+    time: np.ndarray
+    clock: np.ndarray
+    value: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.time)
+
+    @staticmethod
+    def concatenate(parts: list[PeakRecord]) -> PeakRecord:
+        return PeakRecord(*(np.concatenate([getattr(p, name) for p in parts]) if parts
+                            else np.empty(0, dtype) for name, dtype in _PEAK_DTYPES.items()))
+
+
+_CROSSING_DTYPES = {"time": np.float64, "clock": np.int32, "direction": np.int8,
+                    "speed_before": np.float64, "speed_after": np.float64, "fired": np.bool_}
+_CROSSING_FIELDS = tuple(_CROSSING_DTYPES)
+_PEAK_DTYPES = {"time": np.float64, "clock": np.int32, "value": np.float64}

@@ -1,0 +1,215 @@
+"""simulate(): the full impulsive model of Eqs. (4)-(5), exactly, and what happened.
+
+>>> import huygens_sync as hs
+>>> run = hs.simulate(hs.preset("table1-identical"), periods=400)
+>>> run.diagnostics.sync.state
+'anti-phase'
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+
+from ..analysis.reference import ReferenceClock, reference_clock
+from ..system.assemble import AssembledSystem, assemble
+from ..system.params import InitialState, InvalidSystemError, System
+from .diagnostics import Diagnostics, LockTolerances, diagnose
+from .engine import run_flow
+from .flow import STEP_ANGLE, make_flow
+from .record import CrossingRecord, PeakRecord
+from .start import mode_start, phase_start, state_from_initial
+
+COINCIDENCE = 1e-12
+"""Crossings closer than this (in reference periods) fire together, as one summed impulse."""
+
+TRAJECTORY_PERIODS = 200.0
+"""By default the trajectory is sampled over the last this many periods of the run."""
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """One simulated run and its diagnostics.
+
+    Attributes
+    ----------
+    system : System
+    assembled : AssembledSystem
+    reference : ReferenceClock
+        The uncoupled reference clock all ratios refer to.
+    periods : float
+        Simulated time in reference periods.
+    initial_state, final_state : ndarray, shape (2n,)
+        z = (q, q̇) at the start and the end, m and m/s.
+    crossings : CrossingRecord
+        Every zero crossing of every pendulum.
+    peaks : PeakRecord
+        Turning points from the start of the diagnostic window on.
+    sample_times : ndarray, shape (s,)
+        s.
+    samples : ndarray, shape (s, 2n)
+        z at ``sample_times``.
+    diagnostics : Diagnostics
+        Frequencies, speeds, amplitudes, phases, lock, rate.
+    elapsed : float
+        Wall-clock seconds the run took.
+    """
+
+    system: System
+    assembled: AssembledSystem
+    reference: ReferenceClock
+    periods: float
+    initial_state: np.ndarray
+    final_state: np.ndarray
+    crossings: CrossingRecord
+    peaks: PeakRecord
+    sample_times: np.ndarray
+    samples: np.ndarray
+    diagnostics: Diagnostics
+    elapsed: float
+
+    @property
+    def coordinates(self) -> tuple[str, ...]:
+        return self.assembled.coordinates
+
+    @property
+    def firings(self) -> int:
+        """Escapement firings over the whole run."""
+        return int(np.count_nonzero(self.crossings.fired))
+
+    def to_dict(self) -> dict:
+        """JSON-ready summary (the ``simulate --json`` contract)."""
+        period = self.reference.period
+        return {
+            "periods": self.periods,
+            "firings": self.firings,
+            "crossings": len(self.crossings),
+            "window_periods": [t / period for t in self.diagnostics.window],
+            "clocks": [c.to_dict() for c in self.diagnostics.clocks],
+            "sync": self.diagnostics.sync.to_dict(period),
+            "initial": _keyed(self.coordinates, self.initial_state),
+            "final": _keyed(self.coordinates, self.final_state),
+            "elapsed_seconds": self.elapsed,
+        }
+
+    def to_xarray(self):
+        """The firing record, turning points and sampled trajectory as an xarray Dataset."""
+        from .dataset import simulation_dataset
+
+        return simulation_dataset(self)
+
+    def to_netcdf(self, path: str | os.PathLike) -> None:
+        """Write :meth:`to_xarray` as netCDF; nothing is left behind if writing fails."""
+        from .dataset import write_netcdf
+
+        write_netcdf(self.to_xarray(), path)
+
+
+def simulate(system: System, *, periods: float, initial: InitialState | Sequence[float] | None = None,
+             start_mode: int | None = None, energy: float = 1.0,
+             window_fraction: float = 0.1, tolerances: LockTolerances = LockTolerances(),
+             samples_per_period: float = 20.0, trajectory_periods: float | None = None,
+             coincidence: float = COINCIDENCE, step_angle: float = STEP_ANGLE,
+             progress: Callable[[float], None] | None = None) -> Simulation:
+    """Simulate ``system`` exactly for ``periods`` reference periods.
+
+    Between firings the motion is the closed-form linear flow; each zero crossing of a
+    pendulum fires its escapement, ``q̇ += M⁻¹ q_i sign(ẋ_i⁻)`` (Eq. 5), unless the
+    crossing speed is below the clock's ``escapement.min_speed`` (Sec. 7.2).
+
+    Parameters
+    ----------
+    system : System
+    periods : float
+        Length of the run in reference periods T_nd pend (Eq. 3).
+    initial : InitialState or array of shape (2n,), optional
+        Start state; an array is z = (q, q̇) in SI units over :attr:`AssembledSystem.coordinates`.
+        Default: ``system.initial`` if the system file had an ``[initial]`` table, otherwise
+        :func:`.start.phase_start` (clocks 18° apart on the reference limit cycle).
+    start_mode, energy : int, float, optional
+        Instead: zero displacements, velocities along undamped mode ``start_mode`` (1-based)
+        with ``energy`` per clock in units of the reference limit-cycle energy.
+    window_fraction : float
+        Final fraction of the run the diagnostics average over.
+    tolerances : LockTolerances
+        What counts as locked.
+    samples_per_period, trajectory_periods : float
+        Trajectory sampling rate, and the span sampled at the end of the run (default the
+        last 200 periods; 0 for none; ``periods`` for all of it).
+    coincidence : float
+        Crossings within this many periods of each other fire together.
+    step_angle : float
+        ρh, rad: the marching step as an angle of the fastest mode.
+    progress : callable, optional
+        Called with the fraction done (0-1) as the run proceeds.
+    """
+    periods = _positive("periods", periods)
+    window_fraction = _positive("window_fraction", window_fraction)
+    if window_fraction > 1.0:
+        raise InvalidSystemError("window_fraction", f"must be at most 1, got {window_fraction!r}")
+    assembled = assemble(system)
+    reference = reference_clock(system.reference_pendulum, system.gravity)
+    z0 = _initial_state(system, assembled, reference, initial, start_mode, energy)
+    t_end = periods * reference.period
+    window_start = t_end - window_fraction * t_end
+
+    span = min(periods, TRAJECTORY_PERIODS if trajectory_periods is None else trajectory_periods)
+    span = max(span, 0.0)
+    count = int(round(span * samples_per_period)) if samples_per_period > 0 else 0
+    sample_times = np.linspace(t_end - span * reference.period, t_end, count + 1) if count else np.empty(0)
+
+    started = time.perf_counter()
+    raw = run_flow(make_flow(assembled, step_angle=step_angle), z0, t_end,
+                   min_speed=np.array([c.escapement.min_speed for c in system.clocks]),
+                   window=coincidence * reference.period, peak_from=window_start,
+                   sample_times=sample_times,
+                   crossings_per_second=2.2 * system.n_clocks / reference.period, progress=progress)
+    elapsed = time.perf_counter() - started
+    pendulums = tuple(assembled.coordinates[i] for i in assembled.pendulum_index)
+    diagnostics = diagnose(raw.crossings, raw.peaks, coordinates=pendulums, t_start=0.0, t_end=t_end,
+                           reference=reference, window_fraction=window_fraction, tolerances=tolerances)
+    return Simulation(system=system, assembled=assembled, reference=reference, periods=periods,
+                      initial_state=z0, final_state=raw.final_state, crossings=raw.crossings,
+                      peaks=raw.peaks, sample_times=raw.sample_times[: len(raw.samples)],
+                      samples=raw.samples, diagnostics=diagnostics, elapsed=elapsed)
+
+
+def _initial_state(system, assembled, reference, initial, start_mode, energy) -> np.ndarray:
+    if initial is not None and start_mode is not None:
+        raise InvalidSystemError("start_mode", "give either an initial state or a start mode, not both")
+    if start_mode is not None:
+        return mode_start(assembled, reference, start_mode, energy=energy)
+    if initial is None:
+        initial = system.initial
+    if initial is None:
+        return phase_start(assembled, reference)
+    if isinstance(initial, InitialState):
+        return state_from_initial(initial, assembled)
+    z0 = np.array(initial, dtype=np.float64)
+    if z0.shape != (2 * assembled.size,) or not np.all(np.isfinite(z0)):
+        raise InvalidSystemError("initial", f"must be {2 * assembled.size} finite numbers "
+                                            f"(q, q̇ over {', '.join(assembled.coordinates)})")
+    return z0
+
+
+def _positive(name: str, value: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+        raise InvalidSystemError(name, f"must be a positive finite number, got {value!r}")
+    return float(value)
+
+
+def _keyed(coordinates: tuple[str, ...], z: np.ndarray) -> dict:
+    n = len(coordinates)
+    return {"displacement": dict(zip(coordinates, map(float, z[:n]))),
+            "velocity": dict(zip(coordinates, map(float, z[n:])))}
+
+
+def summary_json(run: Simulation) -> str:
+    """The JSON summary as text (also stored in the netCDF attributes)."""
+    return json.dumps(run.to_dict(), indent=2, ensure_ascii=False)

@@ -1,0 +1,278 @@
+"""Diagnostics from synthetic records built in closed form.
+
+A clock with phase θ(t) = ω t + δ(t) crosses zero where θ = kπ (direction +1 for even k, −1
+for odd) and turns where θ = kπ + π/2 (x = A·(−1)^k).  Clock 1 has δ = 0, so its phase is
+exactly linear and the phase difference of clock 2 at its own crossings is exactly δ(t_k).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import huygens_sync as hs
+from huygens_sync.analysis.reference import reference_clock
+from huygens_sync.simulate.diagnostics import (
+    ClockDiagnostics, Diagnostics, LockTolerances, SyncDiagnostics, clock_phases, diagnose,
+    phase_difference, wrap_degrees,
+)
+from huygens_sync.simulate.record import CrossingRecord, PeakRecord
+
+REF = reference_clock(hs.preset("fixed-pivot").clocks[0].pendulum, 9.80665)
+OMEGA = REF.omega_nd
+
+
+def _solve(omega, t_begin, t_end, delta, offset):
+    """Times in [t_begin, t_end] where ω t + δ(t) = kπ + offset, and their k."""
+    theta = lambda t: omega * t + delta(np.asarray(t, dtype=float))  # noqa: E731
+    k = np.arange(math.ceil((theta(t_begin) - offset) / math.pi),
+                  math.floor((theta(t_end) - offset) / math.pi) + 1, dtype=float)
+    t = (k * math.pi + offset) / omega
+    for _ in range(200):  # fixed point t = (kπ + offset − δ(t))/ω; |δ'| ≪ ω
+        t = (k * math.pi + offset - delta(t)) / omega
+    return t, k
+
+
+def _const(value):
+    return lambda t: np.full_like(np.asarray(t, dtype=float), value)
+
+
+def crossings(clock, omega=OMEGA, t_end=100.0, delta=_const(0.0), *, t_begin=0.0,
+              fired_until=math.inf, speed=1.0):
+    """One clock's crossings; it fires up to ``fired_until``, post-firing speed speed·v_P."""
+    t, k = _solve(omega, t_begin, t_end, delta, 0.0)
+    fired = t <= fired_until
+    after = np.where(fired, speed * REF.v_P, 0.5 * REF.v_P)
+    return CrossingRecord(t, np.full(len(t), clock, np.int32),
+                          np.where(np.mod(k, 2) == 0, 1, -1).astype(np.int8),
+                          np.full(len(t), 0.5 * REF.v_P), after, fired)
+
+
+def peaks(clock, omega=OMEGA, t_end=100.0, delta=_const(0.0), *, amplitude=1.0):
+    t, k = _solve(omega, 0.0, t_end, delta, math.pi / 2)
+    return PeakRecord(t, np.full(len(t), clock, np.int32),
+                      amplitude * REF.x_A * np.where(np.mod(k, 2) == 0, 1.0, -1.0))
+
+
+def merge(*parts):
+    """Concatenate records of several clocks and sort them by time, as a simulation would."""
+    joined = type(parts[0]).concatenate(list(parts))
+    order = np.argsort(joined.time, kind="stable")
+    return type(joined)(*(getattr(joined, f)[order] for f in joined.__dataclass_fields__))
+
+
+NO_PEAKS = PeakRecord.concatenate([])
+
+
+def run(cross, pk=NO_PEAKS, n=2, t_end=100.0, **kwargs):
+    names = tuple(f"x{i + 1}" for i in range(n))
+    return diagnose(cross, pk, coordinates=names, t_start=0.0, t_end=t_end, reference=REF, **kwargs)
+
+
+# --- wrap_degrees, clock_phases, phase_difference -------------------------------------------
+
+def test_wrap_degrees_values():
+    assert wrap_degrees([0.0, 180.0, -180.0, 190.0, -190.0, 540.0, 359.0]).tolist() == \
+        pytest.approx([0.0, 180.0, 180.0, -170.0, 170.0, 180.0, -1.0])
+    assert wrap_degrees(-1e-300) == pytest.approx(0.0) and wrap_degrees(180.0) == 180.0
+
+
+@given(st.floats(-1e6, 1e6, allow_nan=False))
+def test_wrap_degrees_lands_in_half_open_interval_and_is_congruent(x):
+    w = float(wrap_degrees(x))
+    assert -180.0 < w <= 180.0
+    turns = (x - w) / 360.0
+    assert turns == pytest.approx(round(turns), abs=1e-9)
+
+
+def test_clock_phases_start_at_zero_or_pi_and_advance_by_pi():
+    a = crossings(0, t_end=5.0)
+    b = crossings(1, t_end=5.0, delta=_const(math.pi / 2 + 0.1))  # first crossing has odd k
+    (ta, pa), (tb, pb) = clock_phases(merge(a, b), 2)
+    assert ta.tolist() == a.time.tolist() and pa[0] == 0.0 and np.allclose(np.diff(pa), math.pi)
+    assert b.direction[0] == -1 and pb[0] == math.pi and np.allclose(np.diff(pb), math.pi)
+    assert [len(t) for t, _ in clock_phases(CrossingRecord.concatenate([]), 3)] == [0, 0, 0]
+
+
+@pytest.mark.parametrize("shift_deg", [0.0, 37.0, -95.0, 179.5, -179.5, 180.0])
+def test_phase_difference_is_the_constructed_shift(shift_deg):
+    cross = merge(crossings(0), crossings(1, delta=_const(math.radians(shift_deg))))
+    t, d = phase_difference(cross, 1)
+    assert len(t) > 190 and np.all((t >= cross.time[0]) & (t <= cross.time[-1]))
+    assert np.ptp(d) < 1e-7 and np.all((-180 < wrap_degrees(d)) & (wrap_degrees(d) <= 180))
+    if abs(shift_deg) < 180:  # away from the branch cut the wrapped value is the shift itself
+        assert wrap_degrees(d) == pytest.approx(np.full(len(d), shift_deg), abs=1e-7)
+    assert np.abs(wrap_degrees(d - shift_deg)).max() < 1e-7
+    result = run(cross)
+    mean = result.sync.phase_difference_deg[0]
+    assert result.sync.locked and -180 < mean <= 180 and abs(wrap_degrees(mean - shift_deg)) < 1e-7
+    assert result.sync.state == {0.0: "in-phase", 37.0: "locked", -95.0: "locked"}.get(shift_deg, "anti-phase")
+
+
+def test_phase_difference_drops_times_outside_the_reference_span():
+    cross = merge(crossings(0, t_begin=10.0, t_end=20.0), crossings(1, t_end=30.0))
+    t, _ = phase_difference(cross, 1)
+    assert t.min() >= 10.0 and t.max() <= 20.0
+    t0, d0 = phase_difference(cross, 0, reference_clock=1)
+    assert len(t0) and np.allclose(wrap_degrees(d0), 0.0, atol=1e-7)  # −3600°: 10 turns ahead
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(-1000.0, 1000.0), st.floats(-180.0, 180.0), st.floats(0.5, 2.0))
+def test_shifting_all_times_leaves_the_phase_difference(shift, delta_deg, omega):
+    delta = math.radians(delta_deg)
+    cross = merge(crossings(0, omega, 20.0), crossings(1, omega, 20.0, _const(delta)))
+    moved = CrossingRecord(cross.time + shift, cross.clock, cross.direction, cross.speed_before,
+                           cross.speed_after, cross.fired)
+    (t, d), (tm, dm) = phase_difference(cross, 1), phase_difference(moved, 1)
+    assert np.allclose(tm, t + shift, atol=1e-9) and np.allclose(dm, d, atol=1e-6)
+
+
+# --- per-clock ratios and the rate --------------------------------------------------------------
+
+def test_frequency_speed_amplitude_ratios_and_rate():
+    eps = 2e-6
+    omega = OMEGA * (1 + eps)
+    cross = merge(crossings(0, omega, speed=1.02), crossings(1, omega, speed=0.98))
+    pk = merge(peaks(0, omega, amplitude=0.9), peaks(1, omega, amplitude=1.1))
+    result = run(cross, pk)
+    for index, (clock, speed, amp) in enumerate(zip(result.clocks, (1.02, 0.98), (0.9, 1.1))):
+        assert clock.frequency_ratio == pytest.approx(omega / REF.omega_n, rel=1e-12)
+        assert clock.peak_speed_ratio == pytest.approx(speed) and clock.amplitude_ratio == pytest.approx(amp)
+        assert not clock.stopped and clock.stopped_time is None
+        assert clock.firings == np.count_nonzero(cross.clock == index)
+    assert result.sync.rate_seconds_per_day == pytest.approx(eps * 86400, rel=1e-6)
+    assert result.sync.state == "in-phase" and result.window == (90.0, 100.0)
+
+
+def test_single_clock_runs_and_reports_its_own_rate():
+    eps = -5e-6
+    result = run(crossings(0, OMEGA * (1 + eps)), n=1)
+    assert result.sync == SyncDiagnostics("running", False, (), None, pytest.approx(eps * 86400, rel=1e-6))
+    assert math.isnan(result.clocks[0].amplitude_ratio) and result.clocks[0].to_dict()["amplitude_ratio"] is None
+
+
+# --- lock, lock time, drifting ------------------------------------------------------------------
+
+def test_lock_time_is_when_a_decaying_phase_transient_enters_the_band():
+    final, start, tau = math.radians(-170.0), math.radians(90.0), 20.0
+    delta = lambda t: final + start * np.exp(-np.asarray(t) / tau)  # noqa: E731
+    clock2 = crossings(1, t_end=400.0, delta=delta)
+    result = run(merge(crossings(0, t_end=400.0), clock2), t_end=400.0)
+    entry = tau * math.log(90.0 / 5.0)  # |δ − δ∞| = 5°
+    assert result.sync.locked and result.sync.state == "anti-phase"
+    assert result.sync.phase_difference_deg[0] == pytest.approx(-170.0, abs=1e-5)
+    assert result.sync.lock_time == clock2.time[clock2.time > entry][0]
+    assert 0 < result.sync.lock_time - entry < REF.period / 2
+    assert result.sync.to_dict(REF.period)["lock_time_periods"] == pytest.approx(result.sync.lock_time / REF.period)
+    wide = run(merge(crossings(0, t_end=400.0), clock2), t_end=400.0, tolerances=LockTolerances(phase_deg=30.0))
+    assert wide.sync.lock_time == clock2.time[clock2.time > tau * math.log(3.0)][0]
+
+
+def _slip(at, width=5.0):
+    """δ(t) falls by exactly 360° around ``at`` (logistic), from 50° + 360° to 50°."""
+    return lambda t: math.radians(50.0) + 2 * math.pi / (1 + np.exp(-(at - np.asarray(t)) / width))
+
+
+def test_a_360_degree_slip_is_not_a_lock():
+    before = run(merge(crossings(0, t_end=400.0), crossings(1, t_end=400.0, delta=_slip(100.0))), t_end=400.0)
+    assert before.sync.locked and before.sync.lock_time > 100.0 + 5.0 * math.log(71.0)
+    inside = run(merge(crossings(0, t_end=400.0), crossings(1, t_end=400.0, delta=_slip(380.0))),
+                 t_end=400.0, tolerances=LockTolerances(frequency=1.0))
+    assert not inside.sync.locked and inside.sync.state == "drifting" and inside.sync.lock_time is None
+
+
+def test_drifting_clocks():
+    far = run(merge(crossings(0), crossings(1, OMEGA * (1 + 1e-3))))
+    assert far.sync.state == "drifting" and not far.sync.locked and far.sync.lock_time is None
+    # exactly one turn of drift over the window: wrapped ends agree, unwrapped do not
+    omega2 = OMEGA + 2 * math.pi / 10.0
+    turn = run(merge(crossings(0), crossings(1, omega2)), tolerances=LockTolerances(frequency=1.0))
+    assert turn.sync.state == "drifting"
+    # frequencies within 1e-4 yet 18° of drift over a 1000 s window
+    slow = run(merge(crossings(0, t_end=2000.0), crossings(1, OMEGA * (1 + 5e-5), t_end=2000.0)),
+               t_end=2000.0, window_fraction=0.5)
+    assert slow.sync.state == "drifting"
+    assert abs(slow.clocks[1].frequency_ratio / slow.clocks[0].frequency_ratio - 1) < 1e-4
+
+
+def test_frequency_tolerance_decides():
+    cross = merge(crossings(0), crossings(1, OMEGA * (1 + 1e-5)))
+    assert run(cross).sync.locked
+    assert run(cross, tolerances=LockTolerances(frequency=1e-6)).sync.state == "drifting"
+
+
+def test_three_clocks():
+    parts = [crossings(i, delta=_const(math.radians(d))) for i, d in enumerate((0.0, 10.0, -10.0))]
+    assert run(merge(*parts), n=3).sync.state == "in-phase"
+    parts[2] = crossings(2, delta=_const(math.pi))
+    result = run(merge(*parts), n=3)
+    assert result.sync.state == "locked" and result.sync.phase_difference_deg == pytest.approx((10.0, 180.0))
+
+
+# --- stopping and edge cases ---------------------------------------------------------------------
+
+def test_a_clock_that_stops_firing():
+    clock2 = crossings(1, fired_until=60.0)
+    result = run(merge(crossings(0), clock2))
+    stopped = result.clocks[1]
+    assert stopped.stopped and stopped.stopped_time == clock2.time[clock2.time > 60.0][0]
+    assert stopped.firings == np.count_nonzero(clock2.time <= 60.0)
+    assert math.isnan(stopped.peak_speed_ratio) and stopped.frequency_ratio == pytest.approx(OMEGA / REF.omega_n)
+    assert result.sync.state == "stopped" and not result.sync.locked and result.sync.rate_seconds_per_day is None
+    assert not result.clocks[0].stopped
+
+
+def test_a_clock_that_stops_swinging():
+    clock2 = crossings(1, t_end=60.0)  # its last crossing fires, none follow
+    result = run(merge(crossings(0), clock2))
+    assert result.clocks[1].stopped and result.clocks[1].stopped_time == clock2.time[-1]
+    assert math.isnan(result.clocks[1].frequency_ratio) and result.sync.state == "stopped"
+
+
+def test_one_crossing_in_the_window_is_stopped():
+    clock1 = crossings(0, t_end=90.2)  # last crossing at ~90.0, fired, inside the window
+    assert np.count_nonzero(clock1.time >= 90.0) == 1
+    result = run(clock1, n=1)
+    assert result.clocks[0].stopped and math.isnan(result.clocks[0].frequency_ratio)
+    assert result.clocks[0].stopped_time == clock1.time[-1] and result.sync.state == "stopped"
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_no_crossings_at_all(n):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        result = run(CrossingRecord.concatenate([]), n=n)
+    assert all(c.stopped and c.firings == 0 and c.stopped_time == 0.0 for c in result.clocks)
+    assert result.sync.state == "stopped" and result.sync.lock_time is None
+    data = json.loads(json.dumps(
+        {"clocks": [c.to_dict() for c in result.clocks], "sync": result.sync.to_dict(REF.period)},
+        allow_nan=False))
+    assert data["clocks"][0]["frequency_ratio"] is None
+    assert data["sync"]["phase_difference_deg"] == [None] * (n - 1)
+
+
+def test_to_dict_is_strict_json_with_the_contract_keys():
+    result = run(merge(crossings(0), crossings(1, delta=_const(math.pi))), merge(peaks(0), peaks(1)))
+    assert isinstance(result, Diagnostics) and isinstance(result.clocks[0], ClockDiagnostics)
+    data = json.loads(json.dumps(result.to_dict(REF.period), allow_nan=False))
+    assert set(data["clocks"][0]) == {"coordinate", "firings", "frequency_ratio", "peak_speed_ratio",
+                                      "amplitude_ratio", "stopped", "stopped_time"}
+    assert set(data["sync"]) == {"state", "locked", "phase_difference_deg", "lock_time_periods",
+                                 "rate_seconds_per_day"}
+    assert data["sync"]["state"] == "anti-phase" and data["clocks"][1]["coordinate"] == "x2"
+    assert data["sync"]["phase_difference_deg"] == [pytest.approx(180.0)]
+
+
+@pytest.mark.parametrize("kwargs", [{"t_end": 0.0}, {"window_fraction": 0.0}, {"window_fraction": 1.5}])
+def test_bad_arguments(kwargs):
+    with pytest.raises(ValueError):
+        run(crossings(0), n=1, **kwargs)
+    with pytest.raises(ValueError):
+        diagnose(crossings(0), NO_PEAKS, coordinates=(), t_start=0.0, t_end=1.0, reference=REF)
