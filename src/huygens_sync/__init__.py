@@ -15,6 +15,7 @@ from ._warnings import HuygensSyncWarning
 from .analysis.analyze import Analysis, analyze
 from .analysis.predict import Prediction, PredictionThresholds
 from .simulate.diagnostics import Diagnostics, LockTolerances
+from .simulate.ensemble import simulate_ensemble
 from .simulate.run import Simulation, simulate
 from .system.assemble import AssembledSystem, assemble
 from .system.config import load_system, system_from_dict, system_to_toml
@@ -28,6 +29,6 @@ __all__ = [
     "Analysis", "AssembledSystem", "Case", "CaseParameters", "Clock", "Diagnostics", "Escapement",
     "HuygensSyncWarning", "InitialState", "InvalidSystemError", "LockTolerances", "PaperParameters",
     "Pendulum", "Prediction", "PredictionThresholds", "Simulation", "Support", "System", "analyze",
-    "assemble", "load_system", "preset", "preset_names", "simulate", "system_from_dict",
+    "assemble", "load_system", "preset", "preset_names", "simulate", "simulate_ensemble", "system_from_dict",
     "system_to_toml",
 ]

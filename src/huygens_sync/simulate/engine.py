@@ -17,7 +17,10 @@ from .flow import Flow
 from .record import CrossingRecord, PeakRecord
 
 CHUNKS = 100
-"""A run is cut into about this many kernel calls (more only if a buffer fills)."""
+"""A run shown with progress is cut into about this many kernel calls."""
+
+MAX_BUFFER = 1 << 20
+"""Records per buffer at most; a longer chunk takes several calls."""
 
 
 @dataclass(frozen=True)
@@ -52,9 +55,10 @@ def run_flow(flow: Flow, z0: np.ndarray, t_end: float, *, min_speed: np.ndarray,
     side = initial_sides(flow, z)
     clocks = len(flow.pendulum_index)
     sample_times = np.asarray(sample_times, dtype=np.float64)
-    chunk = t_end / CHUNKS
-    capacity = int(1.25 * crossings_per_second * chunk) + 4 * clocks + 16
-    sample_capacity = min(len(sample_times), max(int(4 * len(sample_times) / CHUNKS), 64))
+    chunks = CHUNKS if progress is not None else 1
+    chunk = t_end / chunks
+    capacity = min(int(1.25 * crossings_per_second * chunk) + 4 * clocks + 16, MAX_BUFFER)
+    sample_capacity = min(len(sample_times), max(int(4 * len(sample_times) / chunks), 64), MAX_BUFFER)
     c_bufs = [np.empty(capacity, np.float64), np.empty(capacity, np.int32),
               np.empty(capacity, np.int8), np.empty(capacity, np.float64),
               np.empty(capacity, np.float64), np.empty(capacity, np.bool_)]
