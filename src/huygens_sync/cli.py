@@ -15,7 +15,7 @@ import typer
 
 from .analysis.analyze import analyze
 from .analysis.predict import PredictionThresholds
-from .report.text import format_analysis, format_comparisons
+from .report.text import format_analysis, format_comparisons, format_simulation
 from .system.config import load_system, system_to_toml
 from .system.params import InvalidSystemError, System
 from .system.presets import preset, preset_description, preset_names
@@ -87,6 +87,46 @@ def analyze_command(
         typer.echo(format_analysis(result, label))
 
 
+@app.command("simulate")
+def simulate_command(
+    system_file: Optional[Path] = typer.Argument(None, metavar="[SYSTEM]", help="System file (TOML, SI units)."),
+    preset_name: Optional[str] = typer.Option(None, "--preset", "-p", help="Simulate a preset instead."),
+    periods: float = typer.Option(1000.0, "--periods", "-n",
+                                  help="Length of the run in reference periods."),
+    as_json: bool = typer.Option(False, "--json", help="Print the JSON summary instead of tables."),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="FILE.nc",
+                                       help="Write the firing record and trajectory as netCDF."),
+    start_mode: Optional[int] = typer.Option(None, "--start-mode", metavar="K",
+                                             help="Start with velocities along undamped mode K (zero displacements)."),
+    energy: float = typer.Option(1.0, "--energy",
+                                 help="With --start-mode: energy per clock, in reference limit-cycle energies."),
+    window_fraction: float = typer.Option(0.1, "--window-fraction",
+                                          help="Final fraction of the run the diagnostics average over."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+) -> None:
+    """Simulate the full impulsive model exactly and say what happens: lock, phase, rate."""
+    from ._progress import ProgressBar
+    from .simulate.run import simulate, summary_json
+
+    system, label = _system_from(system_file, preset_name)
+    if out is not None and not out.parent.is_dir():
+        _fail(f"--out: directory {out.parent} does not exist")
+    try:
+        with ProgressBar(f"simulating {periods:g} periods", enabled=not quiet) as bar:
+            run = simulate(system, periods=periods, start_mode=start_mode, energy=energy,
+                           window_fraction=window_fraction, progress=bar)
+    except InvalidSystemError as error:
+        _fail(f"{label}: {error}")
+    if out is not None:
+        try:
+            run.to_netcdf(out)
+        except OSError as error:
+            _fail(f"--out: cannot write {out}: {error.strerror or error}")
+    typer.echo(summary_json(run) if as_json else format_simulation(run, label))
+    if out is not None and not as_json:
+        typer.echo(f"wrote {out}")
+
+
 @app.command("presets")
 def presets_command(
     show: Optional[str] = typer.Option(None, "--show", metavar="NAME",
@@ -105,18 +145,34 @@ def presets_command(
 @app.command("reproduce")
 def reproduce_command(
     tables: bool = typer.Option(True, "--tables/--no-tables", help="Tables 1-3 and the quoted figures."),
+    simulations: bool = typer.Option(True, "--simulations/--no-simulations",
+                                     help="Every table case simulated exactly, beside the prediction."),
+    periods: float = typer.Option(3000.0, "--periods", "-n", help="Reference periods per simulated run."),
 ) -> None:
-    """Recompute the paper's Tables 1-3 and quoted figures beside the printed values.
+    """Recompute the paper's Tables 1-3 and quoted figures beside the printed values, and
+    check its predictions against exact simulations.
 
-    Exits with status 1 if any entry misses its printed precision (errata are marked).
+    Exits with status 1 if any table entry misses its printed precision (errata are marked).
     """
-    from .report.tables import all_comparisons
+    if not (tables or simulations):
+        _fail("nothing to reproduce: both --no-tables and --no-simulations were given")
+    missed = False
+    if tables:
+        from .report.tables import all_comparisons
 
-    if not tables:
-        _fail("nothing to reproduce: only --tables exists so far")
-    comparisons = all_comparisons()
-    typer.echo(format_comparisons(comparisons))
-    if any(c.status == "MISS" for c in comparisons):
+        comparisons = all_comparisons()
+        typer.echo(format_comparisons(comparisons))
+        missed = any(c.status == "MISS" for c in comparisons)
+    if simulations:
+        from .report.text import format_theory_vs_simulation
+        from .report.theory_vs_simulation import theory_vs_simulation
+
+        try:
+            rows = theory_vs_simulation(periods=periods)
+        except InvalidSystemError as error:
+            _fail(str(error))
+        typer.echo(("\n" if tables else "") + format_theory_vs_simulation(rows))
+    if missed:
         raise typer.Exit(1)
 
 
@@ -124,8 +180,9 @@ def main() -> int:
     """Console-script entry point: a usage error is one line on stderr too, with status 2."""
     try:
         code = app(prog_name="huygens-sync", standalone_mode=False)
-    except typer.Abort:
-        return 1
+    except (typer.Abort, KeyboardInterrupt):
+        typer.echo("huygens-sync: interrupted", err=True)
+        return 130
     except Exception as error:
         # click's (or typer's vendored click's) usage errors: the same across their versions
         if not (hasattr(error, "format_message") and hasattr(error, "exit_code")):

@@ -1,0 +1,103 @@
+"""The check the paper could not make: its predictions beside exact simulations.
+
+Senator (Sec. 7.2) could not simulate two clocks with non-simultaneous firings and had to
+predict from related systems.  Here every table case (and the one-clock sliding pivot of
+Fig. 6) is simulated exactly from two stated starts, both on the reference limit cycle:
+
+* ``near in-phase``: clock 2 is 18° ahead of clock 1;
+* ``near anti-phase``: clock 2 is 198° ahead (180° + 18°).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..analysis.analyze import analyze
+from ..simulate.ensemble import simulate_ensemble
+from ..simulate.start import phase_start
+from ..system.assemble import assemble
+from ..analysis.reference import reference_clock
+from ..system.presets import preset
+
+CASES = ("sliding-pivot", "table1-identical", "table1-sluggish", "table2-identical",
+         "table2-sluggish", "table3-identical", "table3-sluggish")
+
+STARTS = {"near in-phase": 18.0, "near anti-phase": 198.0}
+"""Start name → phase of clock 2 ahead of clock 1, degrees (Sec. 7.2-style starts)."""
+
+PERIODS = 3000.0
+"""Reference periods per run: every table case settles well within this."""
+
+
+@dataclass(frozen=True)
+class TheoryVsSimulation:
+    """One case and start: what the theory predicted and what the exact simulation did.
+
+    Speeds are post-firing pendulum speeds in units of v_P; the predicted ones are those of
+    the constrained system along the predicted mode (Sec. 4.6).
+    """
+
+    case: str
+    start: str
+    verdict: str
+    predicted_mode: int | None
+    predicted_phase: str
+    predicted_speeds: tuple[float, ...] | None
+    state: str
+    phase_difference_deg: float | None
+    lock_time_periods: float | None
+    speeds: tuple[float, ...]
+    rate_seconds_per_day: float | None
+
+    @property
+    def agrees(self) -> bool | None:
+        """Whether the simulation did what the verdict said (lock for ``synchronize``, no lock
+        for ``no-synchronization``); None where the theory said ``uncertain``.  The phase is
+        compared separately: see :attr:`phase_as_predicted`."""
+        if self.verdict == "uncertain":
+            return None
+        if self.verdict == "not-applicable":
+            return self.state == "running"
+        locked = self.state in ("anti-phase", "in-phase", "locked")
+        return locked if self.verdict == "synchronize" else not locked
+
+    @property
+    def phase_as_predicted(self) -> bool | None:
+        """For a lock: whether it is in the predicted mode's pendulum phase pattern."""
+        expected = {"opposite": "anti-phase", "same": "in-phase"}.get(self.predicted_phase)
+        if expected is None or self.state not in ("anti-phase", "in-phase", "locked"):
+            return None
+        return self.state == expected
+
+
+def theory_vs_simulation(*, periods: float = PERIODS, workers: int | None = None,
+                         cases: tuple[str, ...] = CASES) -> list[TheoryVsSimulation]:
+    """Analyze and simulate every case from every start (one start for a single clock)."""
+    jobs = []
+    for name in cases:
+        system = preset(name)
+        assembled = assemble(system)
+        reference = reference_clock(system.reference_pendulum, system.gravity)
+        starts = STARTS if system.n_clocks == 2 else {"limit cycle": None}
+        for start, phase in starts.items():
+            z0 = phase_start(assembled, reference, [0.0, phase] if phase is not None else [0.0])
+            jobs.append((name, system, start, z0))
+    runs = simulate_ensemble([j[1] for j in jobs], initials=[j[3] for j in jobs], periods=periods,
+                             workers=workers, trajectory_periods=0)
+    rows = []
+    for (name, system, start, _), run in zip(jobs, runs):
+        analysis = analyze(system)
+        prediction = analysis.prediction
+        mode = prediction.mode
+        speeds = analysis.constrained[mode - 1].pendulum_speeds(analysis.assembled) if mode else None
+        sync = run.diagnostics.sync
+        rows.append(TheoryVsSimulation(
+            case=name, start=start, verdict=prediction.verdict, predicted_mode=mode,
+            predicted_phase=prediction.pendulum_phase,
+            predicted_speeds=None if speeds is None else tuple(float(s) for s in speeds),
+            state=sync.state,
+            phase_difference_deg=sync.phase_difference_deg[0] if sync.phase_difference_deg else None,
+            lock_time_periods=None if sync.lock_time is None else sync.lock_time / run.reference.period,
+            speeds=tuple(c.peak_speed_ratio for c in run.diagnostics.clocks),
+            rate_seconds_per_day=sync.rate_seconds_per_day))
+    return rows
