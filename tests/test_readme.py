@@ -14,14 +14,17 @@ def _blocks(language):
 
 
 def test_system_file_example_is_valid():
-    (toml_text,) = _blocks("toml")
+    toml_text, initial_text = _blocks("toml")
     system = hs.system_from_dict(tomllib.loads(toml_text))
     assert system.n_clocks == 1 and system.clocks[0].case is not None
     hs.analyze(system)
+    with_initial = hs.system_from_dict(tomllib.loads(
+        hs.system_to_toml(hs.preset("table1-sluggish")) + initial_text))
+    assert with_initial.initial.vectors(with_initial.coordinates)[0][0] == 0.003
 
 
 def test_python_example_runs_and_says_what_its_comments_say():
-    (code,) = _blocks("python")
+    code = _blocks("python")[0]
     namespace = {}
     exec(compile(code, "README.md", "exec"), namespace)
     assert namespace["result"].prediction.verdict == "synchronize"
@@ -29,10 +32,20 @@ def test_python_example_runs_and_says_what_its_comments_say():
     assert abs(hs.PaperParameters.from_system(namespace["system"]).mu - 33.0) < 1e-9
 
 
+def test_simulation_example_runs_and_says_what_its_comments_say():
+    code = _blocks("python")[1]
+    namespace = {}
+    exec(compile(code, "README.md", "exec"), namespace)
+    sync = namespace["run"].diagnostics.sync
+    assert sync.state == "anti-phase"
+    assert round(sync.phase_difference_deg[0], 1) == -168.3
+    assert [r.diagnostics.sync.state for r in namespace["runs"]] == ["anti-phase", "anti-phase"]
+
+
 def test_quickstart_has_exactly_two_commands():
     quickstart = README.split("## Quickstart", 1)[1].split("##", 1)[0]
     (block,) = re.findall(r"```bash\n(.*?)```", quickstart, flags=re.S)
-    assert block.strip().splitlines() == ['pip install . && huygens-sync reproduce --tables',
+    assert block.strip().splitlines() == ['pip install . && huygens-sync reproduce',
                                           'pip install ".[test]" && python -m pytest']
 
 
