@@ -12,7 +12,6 @@ from typing import Callable
 
 import numpy as np
 
-from . import kernel
 from .flow import Flow
 from .record import CrossingRecord, PeakRecord
 
@@ -51,6 +50,8 @@ def run_flow(flow: Flow, z0: np.ndarray, t_end: float, *, min_speed: np.ndarray,
     ``crossings_per_second`` sizes the buffers (a low guess costs extra calls, not records).
     ``progress`` is called with the fraction of simulated time done after each chunk.
     """
+    from . import kernel   # numba loads here, not when the package is imported
+
     z = np.array(z0, dtype=np.float64)
     side = initial_sides(flow, z)
     clocks = len(flow.pendulum_index)
@@ -73,7 +74,7 @@ def run_flow(flow: Flow, z0: np.ndarray, t_end: float, *, min_speed: np.ndarray,
     while clock[0] < t_end:
         t = clock[0]
         t_stop = t_end if t_end - t < 1.5 * chunk else t + chunk
-        kernel.advance(flow.matrix, flow.step_map, flow.step, flow.inverse_factorials,
+        kernel.advance(flow.matrix, flow.cell_maps, flow.cell, flow.taylor_order,
                               flow.jumps, flow.pendulum_index, min_speed, window, peak_from,
                               sample_times, z, side, clock, t_stop, counters, *c_bufs, *p_bufs, s_state)
         crossings.append(CrossingRecord(*(b[: counters[0]].copy() for b in c_bufs)))

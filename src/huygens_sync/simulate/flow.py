@@ -4,13 +4,15 @@ Between escapement firings the clock system is linear (Eq. 4 without the impulse
 motion over a time s is ``z(s) = exp(A s) z(0)`` exactly.  The simulator uses the exponential
 in two forms, both exact to round-off:
 
-* a fixed step ``Φ = exp(A h)`` (scipy's Padé scaling-and-squaring, computed once) to march
-  from one step end to the next and look for sign changes;
-* inside a step, the Taylor series ``z(s) = Σ_k (A^k z) s^k / k!`` summed to round-off.  It
-  turns each coordinate into a polynomial in s, so a crossing or a turning point is the root
-  of a polynomial, found by safeguarded Newton iteration to round-off.
+* precomputed maps ``Φ_j = exp(A j δ)`` (scipy's Padé scaling-and-squaring) for the J + 1
+  points j = 0…J of a step h = J δ: ``Φ_J`` marches from step to step, and the others give
+  exact values inside a step, so a sign change is narrowed to one *cell* of length δ by
+  bisection;
+* inside a cell, the Taylor series ``z(s) = Σ_k (A^k w) s^k / k!`` from the cell's start
+  state w, summed to round-off.  Each coordinate is then a short polynomial, so a crossing
+  or a turning point is a polynomial root, found by safeguarded Newton iteration.
 
-The step h is chosen so that ρh = ``step_angle`` with ρ the largest |eigenvalue| of A: each
+The step is chosen so that ρh = ``step_angle`` with ρ the largest |eigenvalue| of A: each
 mode turns by at most that angle per step.  Unlike the complex modal form this needs no
 well-conditioned eigenvector matrix, so critically damped or defective systems (repeated
 eigenvalues from identical clocks on a fixed support, say) need no separate path.
@@ -18,7 +20,6 @@ eigenvalues from identical clocks on a fixed support, say) need no separate path
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,9 +27,11 @@ import scipy.linalg
 
 from ..system.assemble import AssembledSystem, state_matrix
 
-STEP_ANGLE = 0.35
-"""Default ρh, rad (a step is 1/18 of the fastest mode's period): the fastest in benchmarks,
-where short steps (cheap) and short Taylor series (cheap crossings) balance."""
+STEP_ANGLE = 0.7
+"""Default ρh, rad: a step is 1/9 of the fastest mode's period."""
+
+CELLS = 32
+"""Cells per step: ρδ = 0.022 rad, where a Taylor series of degree 8 or 9 is exact."""
 
 TAYLOR_TOLERANCE = 1e-18
 """The Taylor series is cut where ‖(A h)^k‖/k! (in scaled units) drops below this."""
@@ -42,12 +45,12 @@ class Flow:
     ----------
     matrix : ndarray, shape (2n, 2n)
         A, 1/s.
-    step : float
-        h, s.
-    step_map : ndarray, shape (2n, 2n)
-        Φ = exp(A h).
+    cell : float
+        δ, s; a step is h = J δ.
+    cell_maps : ndarray, shape (J + 1, 2n, 2n)
+        Φ_j = exp(A j δ), j = 0…J.
     taylor_order : int
-        Number of Taylor terms beyond the constant one used inside a step.
+        Degree of the Taylor series used inside a cell.
     jumps : ndarray, shape (N, n)
         Row i: the velocity change M⁻¹ q_i of escapement i for a positive crossing (Eq. 5), m/s.
     pendulum_index : ndarray of int, shape (N,)
@@ -55,38 +58,40 @@ class Flow:
     """
 
     matrix: np.ndarray
-    step: float
-    step_map: np.ndarray
+    cell: float
+    cell_maps: np.ndarray
     taylor_order: int
     jumps: np.ndarray
     pendulum_index: np.ndarray
 
     @property
-    def inverse_factorials(self) -> np.ndarray:
-        return np.array([1.0 / math.factorial(k) for k in range(self.taylor_order + 1)])
+    def step(self) -> float:
+        """h, s."""
+        return self.cell * (len(self.cell_maps) - 1)
 
 
-def make_flow(assembled: AssembledSystem, *, step_angle: float = STEP_ANGLE) -> Flow:
-    """Precompute the step map, the Taylor order and the escapement jumps of ``assembled``."""
-    if not 0.0 < step_angle <= 1.0:
-        raise ValueError(f"step_angle must be in (0, 1] rad, got {step_angle!r}")
+def make_flow(assembled: AssembledSystem, *, step_angle: float = STEP_ANGLE, cells: int = CELLS) -> Flow:
+    """Precompute the cell maps, the Taylor order and the escapement jumps of ``assembled``."""
+    if not 0.0 < step_angle <= 1.5:
+        raise ValueError(f"step_angle must be in (0, 1.5] rad, got {step_angle!r}")
     matrix = state_matrix(assembled)
     rho = np.abs(np.linalg.eigvals(matrix)).max()
-    step = step_angle / rho
-    return Flow(matrix=matrix, step=step, step_map=scipy.linalg.expm(matrix * step),
-                taylor_order=_taylor_order(matrix, step, rho),
+    cell = step_angle / rho / cells
+    return Flow(matrix=matrix, cell=cell,
+                cell_maps=np.stack([scipy.linalg.expm(matrix * (j * cell)) for j in range(cells + 1)]),
+                taylor_order=_taylor_order(matrix, cell, rho),
                 jumps=np.linalg.solve(assembled.mass, assembled.impulses.T).T.copy(),
                 pendulum_index=np.array(assembled.pendulum_index, dtype=np.int64))
 
 
-def _taylor_order(matrix: np.ndarray, step: float, rho: float) -> int:
-    """Smallest order whose next terms are below TAYLOR_TOLERANCE, in units where q̇ ~ ρ q."""
+def _taylor_order(matrix: np.ndarray, length: float, rho: float) -> int:
+    """Smallest degree whose next terms are below TAYLOR_TOLERANCE, in units where q̇ ~ ρ q."""
     n = matrix.shape[0] // 2
     scale = np.concatenate([np.ones(n), np.full(n, 1.0 / rho)])
-    scaled = (matrix * scale[:, None] / scale[None, :]) * step
+    scaled = (matrix * scale[:, None] / scale[None, :]) * length
     term = np.eye(2 * n)
     for order in range(1, 60):
         term = scaled @ term / order
-        if order >= 8 and np.linalg.norm(term, 2) < TAYLOR_TOLERANCE:
+        if order >= 4 and np.linalg.norm(term, 2) < TAYLOR_TOLERANCE:
             return order
-    raise RuntimeError("the Taylor series of exp(A h) does not converge; the system is too stiff")
+    raise RuntimeError("the Taylor series of exp(A δ) does not converge; the system is too stiff")

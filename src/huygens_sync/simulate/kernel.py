@@ -3,13 +3,15 @@
 One call of :func:`advance` runs a system from time ``t`` to ``t_stop`` (or until a record
 buffer is full) and updates the state in place.  Each pass of the loop:
 
-1. takes a step ``z ← Φ z`` (a shorter one by Taylor series at the end of the run);
+1. takes a step ``z ← Φ z`` (a shorter one at the end of the run);
 2. looks at every pendulum i with its *side* ``side[i]`` = ±1 (which side of zero it is on):
    * a sign change of x_i against its side is a crossing inside the step;
    * a turning point inside the step (ẋ_i changes sign) that comes close to zero is examined
      exactly, since the pendulum may have crossed and come back (two crossings in one step);
      turning points are also where amplitudes are recorded, from ``peak_from`` on;
-3. refines each crossing time to round-off on the step's Taylor polynomial; the earliest
+3. refines each crossing time to round-off: bisection over the step's cells (exact values
+   ``Φ_j z`` from the precomputed cell maps) finds the cell, where the short Taylor
+   polynomial of the coordinate is solved by safeguarded Newton iteration; the earliest
    crossing and every other one within ``window`` seconds of it fire *together* at that
    instant, each with the direction it crosses in, so exactly simultaneous firings give the
    summed impulse of Eq. (15);
@@ -41,35 +43,39 @@ from numba import njit
 _FAST = {"reassoc", "contract", "nsz", "arcp"}
 """Floating-point licences that allow vectorised sums; infinities and NaNs keep their meaning."""
 
+ESTIMATE_MARGIN = 0.02
+"""A crossing whose Hermite estimate is this fraction of a step after the earliest exact one
+is left for the next step (the estimates err by ≤ 10⁻³ of a step)."""
+
 REACHED_STOP = 0
 BUFFER_FULL = 1
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _polynomial(coefficients, s):
-    """Value and derivative of Σ c_k s^k (Horner)."""
+def _polynomial(coefficients, row, s):
+    """Value and derivative of Σ_k c[k, row] s^k (Horner)."""
     value = 0.0
     slope = 0.0
     for k in range(coefficients.shape[0] - 1, -1, -1):
         slope = slope * s + value
-        value = value * s + coefficients[k]
+        value = value * s + coefficients[k, row]
     return value, slope
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _root(coefficients, lo, hi):
-    """A root of the polynomial in [lo, hi], where it changes sign, to round-off.
+def _polish(series, row, lo, hi, f_lo, f_hi):
+    """The root of coordinate ``row`` of the series in [lo, hi] (signs differ), to round-off.
 
-    Newton's method, kept inside the bracket by bisection.
+    Newton's method from the root of the cubic Hermite interpolant, kept inside the
+    bracket by bisection.
     """
-    f_lo, slope_lo = _polynomial(coefficients, lo)
-    f_hi, slope_hi = _polynomial(coefficients, hi)
     if f_lo == 0.0:
         return lo
     if f_hi == 0.0:
         return hi
-    tolerance = 4.0 * 2.220446049250313e-16 * max(abs(lo), abs(hi))   # a few ulps of the step
-    # First guess: the root of the cubic Hermite interpolant (two Newton steps from the secant).
+    tolerance = 4.0 * 2.220446049250313e-16 * max(abs(lo), abs(hi), 1e-300)
+    _, slope_lo = _polynomial(series, row, lo)
+    _, slope_hi = _polynomial(series, row, hi)
     width = hi - lo
     a, b = slope_lo * width, slope_hi * width
     c = 3.0 * (f_hi - f_lo) - 2.0 * a - b
@@ -80,11 +86,12 @@ def _root(coefficients, lo, hi):
         if slope != 0.0:
             tau = min(max(tau - (f_lo + tau * (a + tau * (c + tau * d))) / slope, 0.0), 1.0)
     s = lo + tau * width
+    negative_lo = f_lo < 0.0
     for _ in range(100):
-        f, slope = _polynomial(coefficients, s)
+        f, slope = _polynomial(series, row, s)
         if f == 0.0:
             return s
-        if (f < 0.0) == (f_lo < 0.0):
+        if (f < 0.0) == negative_lo:
             lo = s
         else:
             hi = s
@@ -98,8 +105,8 @@ def _root(coefficients, lo, hi):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _build_series(matrix, z, series, inverse_factorials):
-    """series[k] = A^k z / k!: the Taylor coefficients of z(s).
+def _build_series(matrix, z, series):
+    """series[k] = A^k z / k!: the Taylor coefficients of z(s) over one cell.
 
     A = [[0, I], [·, ·]]: the upper half of A·w is the lower half of w, so only the lower
     rows of A are multiplied out.
@@ -120,26 +127,95 @@ def _build_series(matrix, z, series, inverse_factorials):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _evaluate_series(series, s, out):
+def _cell_series(matrix, cell_maps, cell, z, s, series, w):
+    """Taylor series of the motion over the cell holding time ``s`` of the step; returns the
+    cell's start time.  (``w`` is scratch: the exact state Φ_j z at the cell's start.)"""
+    cells = cell_maps.shape[0] - 1
+    j = min(int(s / cell), cells - 1)
+    size = z.shape[0]
+    for i in range(size):
+        acc = 0.0
+        for k in range(size):
+            acc += cell_maps[j, i, k] * z[k]
+        w[i] = acc
+    _build_series(matrix, w, series)
+    return j * cell
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _row_at_cell(cell_maps, j, row, z):
+    acc = 0.0
+    for k in range(z.shape[0]):
+        acc += cell_maps[j, row, k] * z[k]
+    return acc
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _root(matrix, cell_maps, cell, z, row, lo, hi, f_lo, f_hi, series, w):
+    """Where coordinate ``row`` of z(s) changes sign in [lo, hi]; fills ``series`` for its cell.
+
+    Bisection over the cell boundaries inside (lo, hi) with exact values Φ_j z narrows the
+    bracket to one cell; the cell's Taylor polynomial gives the root.  Returns (s, cell start).
+    """
+    j_lo = int(np.ceil(lo / cell))
+    j_hi = int(np.floor(hi / cell))
+    if j_lo * cell <= lo:
+        j_lo += 1
+    if j_hi * cell >= hi:
+        j_hi -= 1
+    negative_lo = f_lo < 0.0
+    while j_lo <= j_hi:                      # grid points strictly inside (lo, hi) remain
+        mid = (j_lo + j_hi) // 2
+        f = _row_at_cell(cell_maps, mid, row, z)
+        if f == 0.0:
+            lo = hi = mid * cell
+            f_lo = f_hi = 0.0
+            break
+        if (f < 0.0) == negative_lo:
+            lo, f_lo, j_lo = mid * cell, f, mid + 1
+        else:
+            hi, f_hi, j_hi = mid * cell, f, mid - 1
+    start = _cell_series(matrix, cell_maps, cell, z, 0.5 * (lo + hi), series, w)
+    return start + _polish(series, row, lo - start, hi - start, f_lo, f_hi), start
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _state_at(matrix, cell_maps, cell, z, s, series, w, out):
+    """out = z(s) for 0 ≤ s ≤ one step, exact to round-off."""
+    start = _cell_series(matrix, cell_maps, cell, z, s, series, w)
+    r = s - start
     for j in range(out.shape[0]):
         value = 0.0
         for k in range(series.shape[0] - 1, -1, -1):
-            value = value * s + series[k, j]
+            value = value * r + series[k, j]
         out[j] = value
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _hermite_root(fa, fb, a, b):
+    """Root τ ∈ [0, 1] of the cubic with values fa, fb and slopes a, b (per unit τ) at the ends."""
+    c = 3.0 * (fb - fa) - 2.0 * a - b
+    d = 2.0 * (fa - fb) + a + b
+    tau = fa / (fa - fb)
+    for _ in range(3):
+        slope = a + tau * (2.0 * c + 3.0 * d * tau)
+        if slope != 0.0:
+            tau = min(max(tau - (fa + tau * (a + tau * (c + tau * d))) / slope, 0.0), 1.0)
+    return tau
 
 
 @njit(cache=True, nogil=True, inline="always")
 def _may_graze(xa, xb, va, vb, length, step):
     """Whether x (positive at both ends, with ẋ changing sign inside) may dip to zero.
 
-    The cubic Hermite interpolant through both ends is within (ρL)⁴/384 ≈ 2·10⁻⁴ of the
-    swing's size of x; its turning value is trusted when it clears zero by a hundred times that.
+    The cubic Hermite interpolant through both ends is within (ρL)⁴/384 ≤ 10⁻³ of the
+    swing's size of x; its turning value is trusted when it clears zero by 20 times that.
     """
     a = va * length                   # the cubic p(τ) = x_a + a τ + c τ² + d τ³, τ ∈ [0, 1]
     bb = vb * length
     c = 3.0 * (xb - xa) - 2.0 * a - bb
     d = 2.0 * (xa - xb) + a + bb
-    # p'(τ) = a + 2c τ + 3d τ² changes sign once in [0, 1] (a·b ≤ 0): the root with p'' > 0.
+    # p'(τ) = a + 2c τ + 3d τ²: its roots in [0, 1] are where the cubic turns.
     lowest = min(xa, xb)
     if d == 0.0:
         if c != 0.0:
@@ -158,28 +234,32 @@ def _may_graze(xa, xb, va, vb, length, step):
 
 
 @njit(cache=True, nogil=True)
-def advance(matrix, step_map, step, inverse_factorials, jumps, pendulum_index, min_speed,
+def advance(matrix, cell_maps, cell, order, jumps, pendulum_index, min_speed,
             window, peak_from, sample_times, z, side, clock, t_stop, counters,
             c_time, c_clock, c_direction, c_before, c_after, c_fired,
             p_time, p_clock, p_value, s_state):
     """Run from ``clock[0]`` to ``t_stop``; returns the status.
 
-    ``z`` (state), ``side`` and ``clock`` are updated in place; ``clock`` = (t, carry) is the
-    time as a compensated (Kahan) sum, so that 10⁶ swings of small steps do not drift by
-    the round-off of each addition.  ``counters`` holds the number of
-    crossings, peaks and samples written so far and the index of the next sample time;
-    records go to the ``c_*``, ``p_*`` and ``s_state`` buffers.  ``status`` is
-    :data:`BUFFER_FULL` if the call stopped early to let the caller empty a buffer.
+    ``cell_maps[j]`` = exp(A j·cell) for j = 0…J: a step is J cells, ``cell_maps[J]`` is Φ;
+    inside a cell the motion is the Taylor series of degree ``order``.  ``z`` (state),
+    ``side`` and ``clock`` are updated in place; ``clock`` = (t, carry) is the time as a
+    compensated (Kahan) sum, so that 10⁶ swings of small steps do not drift by the
+    round-off of each addition.  ``counters`` holds the number of crossings, peaks and
+    samples written so far and the index of the next sample time; records go to the
+    ``c_*``, ``p_*`` and ``s_state`` buffers.  The status is :data:`BUFFER_FULL` if the
+    call stopped early to let the caller empty a buffer.
     """
     size = z.shape[0]
     n = size // 2
     clocks = pendulum_index.shape[0]
-    order = inverse_factorials.shape[0]
-    series = np.empty((order, size))
+    cells = cell_maps.shape[0] - 1
+    step = cells * cell
+    series = np.empty((order + 1, size))
+    best = np.empty((order + 1, size))
+    w = np.empty(size)
     z_new = np.empty(size)
-    x_poly = np.empty(order)
-    v_poly = np.empty(order)
     crossing_at = np.empty(clocks)
+    estimate = np.full(clocks, np.inf)
     peak_at = np.empty(clocks)
     peak_value = np.empty(clocks)
     before = np.empty(clocks)
@@ -196,19 +276,17 @@ def advance(matrix, step_map, step, inverse_factorials, jumps, pendulum_index, m
             clock[0] = t
             clock[1] = carry
             return BUFFER_FULL
-        built = False
         if length == step:
             for i in range(size):
                 acc = 0.0
                 for j in range(size):
-                    acc += step_map[i, j] * z[j]
+                    acc += cell_maps[cells, i, j] * z[j]
                 z_new[i] = acc
         else:
-            _build_series(matrix, z, series, inverse_factorials)
-            built = True
-            _evaluate_series(series, length, z_new)
+            _state_at(matrix, cell_maps, cell, z, length, series, w, z_new)
 
         first = np.inf
+        best_start = 0.0
         for i in range(clocks):
             crossing_at[i] = np.inf
             peak_at[i] = np.inf
@@ -226,34 +304,54 @@ def advance(matrix, step_map, step, inverse_factorials, jumps, pendulum_index, m
                 turning = _may_graze(side[i] * xa, side[i] * xb, side[i] * va, side[i] * vb, length, step)
             if not (crossed or turning):
                 continue
-            if not built:
-                _build_series(matrix, z, series, inverse_factorials)
-                built = True
-            for k in range(order):
-                x_poly[k] = series[k, p]
-                v_poly[k] = series[k, n + p]
-            lo, hi = 0.0, length
+            lo, hi, f_lo, f_hi = 0.0, length, xa, xb
             if turning:
-                s_peak = _root(v_poly, 0.0, length)
-                x_peak, _ = _polynomial(x_poly, s_peak)
+                s_peak, start = _root(matrix, cell_maps, cell, z, n + p, 0.0, length, va, vb, series, w)
+                x_peak, _ = _polynomial(series, p, s_peak - start)
                 if side[i] * x_peak < 0.0:
-                    hi = s_peak             # it crosses before turning back
+                    hi, f_hi = s_peak, x_peak          # it crosses before turning back
                     crossed = True
                 else:
                     peak_at[i] = s_peak
                     peak_value[i] = x_peak
-                    lo = s_peak             # if it crosses, it does so after the turn
+                    lo, f_lo = s_peak, x_peak          # if it crosses, it does so after the turn
+            if crossed and not turning:      # the common case: refined below, earliest first
+                estimate[i] = _hermite_root(xa, xb, va * length, vb * length) * length
+                continue
             if crossed:
-                crossing_at[i] = _root(x_poly, lo, hi)
-                first = min(first, crossing_at[i])
+                crossing_at[i], start = _root(matrix, cell_maps, cell, z, p, lo, hi, f_lo, f_hi, series, w)
+                if crossing_at[i] < first:
+                    first = crossing_at[i]
+                    best_start = start
+                    best[:, :] = series
+
+        # Refine plain crossings in the order of their cubic-Hermite estimates, and only those
+        # that may fire with the earliest: a later one is found again after the firing, which
+        # changes its motion anyway.
+        while True:
+            i = -1
+            for k in range(clocks):
+                if estimate[k] < np.inf and (i < 0 or estimate[k] < estimate[i]):
+                    i = k
+            if i < 0 or estimate[i] > first + window + ESTIMATE_MARGIN * length:
+                break
+            p = pendulum_index[i]
+            estimate[i] = np.inf
+            crossing_at[i], start = _root(matrix, cell_maps, cell, z, p, 0.0, length, z[p], z_new[p], series, w)
+            if crossing_at[i] < first:
+                first = crossing_at[i]
+                best_start = start
+                best[:, :] = series
+        for k in range(clocks):
+            estimate[k] = np.inf
 
         if first == np.inf:                  # no crossing: accept the step
             # (calls guarded here: passing arrays to a call costs more than the step itself)
             if t >= peak_from:
                 _record_peaks(peak_at, peak_value, length, t, counters, p_time, p_clock, p_value)
             if due > counters[3]:
-                _record_samples(series, built, matrix, z, inverse_factorials, t, length, sample_times,
-                                counters, s_state)
+                _record_samples(matrix, cell_maps, cell, z, t, length, sample_times, counters,
+                                s_state, series, w)
             for j in range(size):
                 z[j] = z_new[j]
             for i in range(clocks):
@@ -263,15 +361,17 @@ def advance(matrix, step_map, step, inverse_factorials, jumps, pendulum_index, m
             continue
 
         if first > 0.0:
-            if not built:
-                _build_series(matrix, z, series, inverse_factorials)
-                built = True
             if t >= peak_from:
                 _record_peaks(peak_at, peak_value, first, t, counters, p_time, p_clock, p_value)
             if due > counters[3]:
-                _record_samples(series, built, matrix, z, inverse_factorials, t, first, sample_times,
-                                counters, s_state)
-            _evaluate_series(series, first, z)
+                _record_samples(matrix, cell_maps, cell, z, t, first, sample_times, counters,
+                                s_state, series, w)
+            r = first - best_start
+            for j in range(size):
+                value = 0.0
+                for k in range(order, -1, -1):
+                    value = value * r + best[k, j]
+                z[j] = value
             t, carry = _add_time(t, carry, first)
         for i in range(clocks):
             before[i] = z[n + pendulum_index[i]]
@@ -322,13 +422,10 @@ def _record_peaks(peak_at, peak_value, until, t, counters, p_time, p_clock, p_va
 
 
 @njit(cache=True, nogil=True)
-def _record_samples(series, built, matrix, z, inverse_factorials, t, until, sample_times,
-                    counters, s_state):
+def _record_samples(matrix, cell_maps, cell, z, t, until, sample_times, counters, s_state, series, w):
     """Write the state at every sample time in (t, t + until]."""
     while counters[3] < sample_times.shape[0] and sample_times[counters[3]] <= t + until:
-        if not built:
-            _build_series(matrix, z, series, inverse_factorials)
-            built = True
-        _evaluate_series(series, max(sample_times[counters[3]] - t, 0.0), s_state[counters[2]])
+        _state_at(matrix, cell_maps, cell, z, max(sample_times[counters[3]] - t, 0.0), series, w,
+                  s_state[counters[2]])
         counters[2] += 1
         counters[3] += 1
