@@ -117,3 +117,108 @@ def test_reproduce_tables_passes_and_marks_errata():
     assert result.returncode == 0, result.stdout[-2000:]
     assert "errat" in result.stdout.lower()
     assert "MISS" not in result.stdout
+
+
+# ---- simulate -------------------------------------------------------------------------
+
+FILE_ERRORS = [bad for bad in BAD_INPUTS if not bad.at_analysis]
+
+
+@pytest.mark.parametrize("bad", FILE_ERRORS, ids=[bad.id for bad in FILE_ERRORS])
+def test_simulate_rejects_bad_system_files_like_analyze(monkeypatch, capsys, tmp_path, bad):
+    """(A system that is not oscillatory is refused by analyze only: simulated, its clock
+    simply stops, which is what a user asking for a simulation wants to see.)"""
+    file = bad.write(tmp_path)
+    out = tmp_path / "run.nc"
+    code, stdout, err = run(monkeypatch, capsys, "simulate", str(file), "--periods", "5", "--out", str(out))
+    assert_one_line_error(code, stdout, err, bad.path)
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--periods", "0"], "periods"),
+    (["--periods", "nan"], "periods"),
+    (["--start-mode", "9"], "start_mode"),
+    (["--start-mode", "1", "--energy", "-1"], "energy"),
+    (["--window-fraction", "1.5"], "window_fraction"),
+    (["--out", "no-such-directory/run.nc"], "--out"),
+])
+def test_simulate_bad_options_are_one_line(monkeypatch, capsys, tmp_path, args, fragment):
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run(monkeypatch, capsys, "simulate", "--preset", "table1-sluggish", "--periods", "5", *args)
+    assert_one_line_error(code, out, err, fragment)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_simulate_json_follows_the_contract_and_the_api(monkeypatch, capsys):
+    code, out, err = run(monkeypatch, capsys, "simulate", "-p", "table1-sluggish", "--periods", "400", "--json")
+    assert code == 0 and err == ""
+    summary = json.loads(out)
+    assert {"periods", "firings", "clocks", "sync"} <= summary.keys()
+    assert summary["periods"] == 400.0
+    clock_keys = {"coordinate", "firings", "frequency_ratio", "peak_speed_ratio", "amplitude_ratio", "stopped"}
+    assert all(clock_keys <= c.keys() for c in summary["clocks"])
+    assert {"state", "locked", "phase_difference_deg", "lock_time_periods",
+            "rate_seconds_per_day"} <= summary["sync"].keys()
+    direct = hs.simulate(hs.preset("table1-sluggish"), periods=400).to_dict()
+    assert summary["firings"] == direct["firings"] and summary["sync"] == direct["sync"]
+    assert summary["firings"] == sum(c["firings"] for c in summary["clocks"])
+
+
+def test_simulate_writes_a_netcdf_that_xarray_reads(monkeypatch, capsys, tmp_path):
+    import xarray as xr
+
+    out = tmp_path / "run.nc"
+    code, text, _ = run(monkeypatch, capsys, "simulate", "-p", "table2-identical", "-n", "50", "--out", str(out))
+    assert code == 0 and f"wrote {out}" in text
+    with xr.open_dataset(out) as data:
+        summary = json.loads(data.attrs["summary_json"])
+        assert data.sizes["crossing"] == summary["crossings"]
+        assert int(data["fired"].sum()) == summary["firings"]
+        assert data["crossing_time"].attrs["units"] == "s"
+        assert list(data["coordinate"].values) == ["x1", "x2", "u1", "u2", "y"]
+        assert hs.system_from_dict(__import__("tomllib").loads(data.attrs["system_toml"])) == hs.preset("table2-identical")
+    assert [p.name for p in tmp_path.iterdir()] == ["run.nc"]      # no temporary file left
+
+
+def test_simulate_from_a_file_with_initial_and_escapement_limit(monkeypatch, capsys, tmp_path):
+    """Clock 2's escapement needs more than its limit-cycle speed: it stops, clock 1 runs on."""
+    text = hs.system_to_toml(hs.preset("table1-identical"))
+    text = text.replace("[clock.pendulum]", "[clock.escapement]\nmin_speed = 0.0\n[clock.pendulum]", 1)
+    reference_speed = hs.simulate(hs.preset("fixed-pivot"), periods=10).reference.v_P
+    parts = text.split("[[clock]]")
+    parts[2] = parts[2].replace("[clock.pendulum]", f"[clock.escapement]\nmin_speed = {2 * reference_speed}\n"
+                                                    "[clock.pendulum]", 1)
+    file = tmp_path / "limited.toml"
+    file.write_text("[[clock]]".join(parts) + "\n[initial]\nvelocity = { x1 = 0.06, x2 = -0.06 }\n", encoding="utf-8")
+    code, out, _ = run(monkeypatch, capsys, "simulate", str(file), "-n", "200", "--json")
+    assert code == 0
+    summary = json.loads(out)
+    assert [c["stopped"] for c in summary["clocks"]] == [False, True]
+    assert summary["sync"]["state"] == "stopped"
+    assert summary["initial"]["velocity"] == {"x1": 0.06, "x2": -0.06, "y": 0.0}
+
+
+def test_simulate_shows_no_progress_bar_off_a_terminal(monkeypatch, capsys):
+    code, out, err = run(monkeypatch, capsys, "simulate", "-p", "fixed-pivot", "-n", "20000")
+    assert code == 0 and err == ""
+
+
+def test_progress_bar_draws_on_a_terminal_after_its_delay(monkeypatch):
+    import io
+
+    from huygens_sync import _progress
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    stream = Terminal()
+    monkeypatch.setattr(_progress, "DELAY", 0.0)
+    with _progress.ProgressBar("work", stream=stream) as bar:
+        bar(0.5)
+    assert "50.0%" in stream.getvalue() and stream.getvalue().endswith("\r")
+    quiet = Terminal()
+    with _progress.ProgressBar("work", stream=quiet, enabled=False) as bar:
+        bar(0.5)
+    assert quiet.getvalue() == ""
