@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
+from threadpoolctl import threadpool_limits
 
 from ..system.assemble import AssembledSystem, state_matrix
 
@@ -77,8 +78,9 @@ def make_flow(assembled: AssembledSystem, *, step_angle: float = STEP_ANGLE, cel
     matrix = state_matrix(assembled)
     rho = np.abs(np.linalg.eigvals(matrix)).max()
     cell = step_angle / rho / cells
-    return Flow(matrix=matrix, cell=cell,
-                cell_maps=np.stack([scipy.linalg.expm(matrix * (j * cell)) for j in range(cells + 1)]),
+    with threadpool_limits(limits=1, user_api="blas"):   # idle BLAS threads make a small expm 100× slower
+        cell_maps = np.stack([scipy.linalg.expm(matrix * (j * cell)) for j in range(cells + 1)])
+    return Flow(matrix=matrix, cell=cell, cell_maps=cell_maps,
                 taylor_order=_taylor_order(matrix, cell, rho),
                 jumps=np.linalg.solve(assembled.mass, assembled.impulses.T).T.copy(),
                 pendulum_index=np.array(assembled.pendulum_index, dtype=np.int64))

@@ -42,8 +42,8 @@ class CrossingRecord:
 
     def of_clock(self, clock: int) -> CrossingRecord:
         """The crossings of one clock (0-based)."""
-        mask = self.clock == clock
-        return CrossingRecord(*(getattr(self, name)[mask] for name in _CROSSING_FIELDS))
+        rows = np.flatnonzero(self.clock == clock)   # one index array, taken six times
+        return CrossingRecord(*(getattr(self, name)[rows] for name in _CROSSING_FIELDS))
 
     @staticmethod
     def concatenate(parts: list[CrossingRecord]) -> CrossingRecord:

@@ -58,7 +58,7 @@ class Simulation:
     diagnostics : Diagnostics
         Frequencies, speeds, amplitudes, phases, lock, rate.
     elapsed : float
-        Wall-clock seconds the run took.
+        Wall-clock seconds the integration took (after the set-up, before the diagnostics).
     """
 
     system: System
@@ -164,8 +164,9 @@ def simulate(system: System, *, periods: float, initial: InitialState | Sequence
     count = int(round(span * samples_per_period)) if samples_per_period > 0 else 0
     sample_times = np.linspace(t_end - span * reference.period, t_end, count + 1) if count else np.empty(0)
 
+    flow = make_flow(assembled, step_angle=step_angle)
     started = time.perf_counter()
-    raw = run_flow(make_flow(assembled, step_angle=step_angle), z0, t_end,
+    raw = run_flow(flow, z0, t_end,
                    min_speed=np.array([c.escapement.min_speed for c in system.clocks]),
                    window=coincidence * reference.period, peak_from=window_start,
                    sample_times=sample_times,
