@@ -142,37 +142,55 @@ def presets_command(
         typer.echo(f"{name:<{width}}  {preset_description(name)}")
 
 
+DEFAULT_REPORT = Path("huygens-sync-report")
+
+
 @app.command("reproduce")
 def reproduce_command(
-    tables: bool = typer.Option(True, "--tables/--no-tables", help="Tables 1-3 and the quoted figures."),
-    simulations: bool = typer.Option(True, "--simulations/--no-simulations",
-                                     help="Every table case simulated exactly, beside the prediction."),
+    out: Path = typer.Option(DEFAULT_REPORT, "--out", "-o", metavar="DIR",
+                             help="Directory for report.md, figures/ and tables/."),
+    tables: bool = typer.Option(False, "--tables", help="Also print every value of Tables 1-3 beside the paper."),
+    report: bool = typer.Option(True, "--report/--no-report", help="Write the report (else only print)."),
     periods: float = typer.Option(3000.0, "--periods", "-n", help="Reference periods per simulated run."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress messages."),
 ) -> None:
-    """Recompute the paper's Tables 1-3 and quoted figures beside the printed values, and
-    check its predictions against exact simulations.
+    """Reproduce the paper: Tables 1-3 beside the printed values, its predictions beside exact
+    simulations, and Figs. 3-6, written as a report with figures and CSV tables.
 
     Exits with status 1 if any table entry misses its printed precision (errata are marked).
     """
-    if not (tables or simulations):
-        _fail("nothing to reproduce: both --no-tables and --no-simulations were given")
-    missed = False
+    from collections import Counter
+
+    from .report.tables import all_comparisons
+    from .report.text import format_theory_vs_simulation
+    from .report.theory_vs_simulation import theory_vs_simulation
+
+    if not (isinstance(periods, (int, float)) and 0 < periods < float("inf")):
+        _fail(f"--periods: must be a positive number, got {periods}")
+    if report and out.exists() and not out.is_dir():
+        _fail(f"--out: {out} exists and is not a directory")
+    comparisons = all_comparisons()
+    counts = Counter(c.status for c in comparisons)
     if tables:
-        from .report.tables import all_comparisons
+        typer.echo(format_comparisons(comparisons) + "\n")
+    else:
+        typer.echo(f"Tables 1-3 and quoted figures: {len(comparisons)} printed values, {counts['ok']} reproduced "
+                   f"to the printed precision, {counts['erratum']} errata of the paper, {counts['MISS']} missed "
+                   f"(--tables lists them)\n")
+    if report:
+        from .report.report import write_report
 
-        comparisons = all_comparisons()
-        typer.echo(format_comparisons(comparisons))
-        missed = any(c.status == "MISS" for c in comparisons)
-    if simulations:
-        from .report.text import format_theory_vs_simulation
-        from .report.theory_vs_simulation import theory_vs_simulation
-
+        say = (lambda message: None) if quiet else (lambda message: typer.echo(f"  {message} …", err=True))
         try:
-            rows = theory_vs_simulation(periods=periods)
-        except InvalidSystemError as error:
-            _fail(str(error))
-        typer.echo(("\n" if tables else "") + format_theory_vs_simulation(rows))
-    if missed:
+            written = write_report(out, periods=periods, progress=say)
+        except OSError as error:
+            _fail(f"--out: cannot write into {out}: {error.strerror or error}")
+        typer.echo(format_theory_vs_simulation(written.rows))
+        typer.echo(f"\nwrote {written.directory / 'report.md'} with {len(written.files) - 1} figures and tables "
+                   f"in {written.directory}/figures and {written.directory}/tables")
+    else:
+        typer.echo(format_theory_vs_simulation(theory_vs_simulation(periods=periods)))
+    if counts["MISS"]:
         raise typer.Exit(1)
 
 

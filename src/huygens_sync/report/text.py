@@ -121,6 +121,44 @@ def _ratio(value, digits: int) -> str:
 
 def format_theory_vs_simulation(rows) -> str:
     """Prediction beside exact simulation for each case and start (``huygens-sync reproduce``)."""
+    from .theory_vs_simulation import as_table
+
+    header, cells = as_table(rows)
+    return "\n".join(["Theory (Secs. 5-7.1) beside the exact simulation (speeds in v_P; Δφ = clock 2 − clock 1)",
+                      *_table(header, cells)])
+
+
+def format_simulation(run, label: str) -> str:
+    """A simulated run as readable tables (what ``huygens-sync simulate`` prints)."""
+    summary = run.to_dict()
+    sync, window = summary["sync"], summary["window_periods"]
+    lines = [f"{label}: simulated {summary['periods']:g} reference periods exactly "
+             f"({summary['crossings']} crossings, {summary['firings']} firings, {run.elapsed:.2f} s)",
+             f"diagnostic window: periods {window[0]:g} to {window[1]:g}", ""]
+    rows = [[c["coordinate"], str(c["firings"]), _ratio(c["frequency_ratio"], 6), _ratio(c["peak_speed_ratio"], 4),
+             _ratio(c["amplitude_ratio"], 4),
+             "stopped at period {:.1f}".format(c["stopped_time"] / run.reference.period) if c["stopped"] else "running"]
+            for c in summary["clocks"]]
+    lines += ["Clocks (ratios to the reference clock: ω/ω_n, post-firing speed/v_P, amplitude/x_A)",
+              *_table(["pendulum", "firings", "ω/ω_n", "speed", "amplitude", "state"], rows), ""]
+    phases = ", ".join(f"{d:+.1f}°" if d is not None else "n/a" for d in sync["phase_difference_deg"])
+    lock = (f"locked after {sync['lock_time_periods']:.1f} periods" if sync["lock_time_periods"] is not None
+            else "not locked")
+    rate = (f"{sync['rate_seconds_per_day']:+.2f} s/day against the uncoupled reference clock"
+            if sync["rate_seconds_per_day"] is not None else "rate undefined (a clock stopped)")
+    lines.append(f"Synchronization: {sync['state'].upper()}  ({lock})")
+    if phases:
+        lines.append(f"  phase of clocks 2… minus clock 1: {phases}")
+    lines.append(f"  {rate}")
+    return "\n".join(lines)
+
+
+def _ratio(value, digits: int) -> str:
+    return "n/a" if value is None else f"{value:.{digits}f}"
+
+
+def format_theory_vs_simulation(rows) -> str:
+    """Prediction beside exact simulation for each case and start (``huygens-sync reproduce``)."""
     speeds = lambda values: "n/a" if values is None else " / ".join(f"{v:.3f}" for v in values)
     optional = lambda value, fmt: "n/a" if value is None else format(value, fmt)
     agreement = {True: "yes", False: "NO", None: "-"}

@@ -101,3 +101,17 @@ def theory_vs_simulation(*, periods: float = PERIODS, workers: int | None = None
             speeds=tuple(c.peak_speed_ratio for c in run.diagnostics.clocks),
             rate_seconds_per_day=sync.rate_seconds_per_day))
     return rows
+
+
+def as_table(rows: list[TheoryVsSimulation]) -> tuple[list[str], list[list[str]]]:
+    """Header and text cells, shared by the terminal table, the report and its CSV."""
+    speeds = lambda values: "n/a" if values is None else " / ".join(f"{v:.3f}" for v in values)
+    optional = lambda value, fmt: "n/a" if value is None else format(value, fmt)
+    answer = {True: "yes", False: "NO", None: "-"}
+    header = ["case", "start", "predicted", "mode", "constr. speeds", "simulated", "Δφ °",
+              "lock (T)", "steady speeds", "s/day", "verdict ok", "phase ok"]
+    cells = [[r.case, r.start, r.verdict, f"{r.predicted_mode} ({r.predicted_phase})",
+              speeds(r.predicted_speeds), r.state, optional(r.phase_difference_deg, "+.1f"),
+              optional(r.lock_time_periods, ".0f"), speeds(r.speeds), optional(r.rate_seconds_per_day, "+.1f"),
+              answer[r.agrees], answer[r.phase_as_predicted]] for r in rows]
+    return header, cells

@@ -17,10 +17,10 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
-from pathlib import Path
 
 import numpy as np
+
+from .._files import atomic_write
 
 
 def simulation_dataset(run):
@@ -65,14 +65,5 @@ def _ascii_toml(text: str) -> str:
 
 
 def write_netcdf(dataset, path: str | os.PathLike) -> None:
-    """Write netCDF-3 (scipy's writer: no extra dependency) to a temporary file beside
-    ``path``, then rename it: no half-written file is left behind."""
-    target = Path(path)
-    handle, temporary = tempfile.mkstemp(dir=target.parent or ".", prefix=f".{target.name}.", suffix=".tmp")
-    os.close(handle)
-    try:
-        dataset.to_netcdf(temporary, engine="scipy")
-        os.replace(temporary, target)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+    """Write netCDF-3 (scipy's writer: no extra dependency); nothing half-written is left."""
+    atomic_write(path, lambda temporary: dataset.to_netcdf(temporary, engine="scipy"))

@@ -1,0 +1,149 @@
+"""The reproduce report: the paper's tables, the theory beside exact simulation, and figures.
+
+``write_report(directory)`` writes::
+
+    directory/report.md                  the whole story, figures embedded
+    directory/figures/fig3.png … fig6.png  the paper's Figs. 3-6, recomputed
+    directory/figures/sync-<case>.png    one simulated run per table case (near in-phase start)
+    directory/tables/paper_values.csv    every printed number beside its recomputation
+    directory/tables/theory_vs_simulation.csv
+
+Each file is written to a temporary name and renamed (:func:`atomic_write`), so an
+interrupted report leaves no half-written file behind.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+from collections import Counter
+from dataclasses import dataclass
+from datetime import date
+from pathlib import Path
+from typing import Callable
+
+from .._files import atomic_write
+from .tables import all_comparisons
+from .theory_vs_simulation import PERIODS, as_table, theory_vs_simulation
+
+TABLE_CASES = ("table1-identical", "table1-sluggish", "table2-identical", "table2-sluggish",
+               "table3-identical", "table3-sluggish")
+
+
+@dataclass(frozen=True)
+class Report:
+    """Where the report went, the theory-beside-simulation rows, and the printed values missed."""
+
+    directory: Path
+    files: tuple[Path, ...]
+    rows: tuple
+    misses: int
+
+
+def write_report(directory: str | os.PathLike, *, periods: float = PERIODS,
+                 progress: Callable[[str], None] | None = None) -> Report:
+    """Write the reproduce report into ``directory`` (created if missing).
+
+    ``periods`` is the length of every simulated run, reference periods; ``progress`` is
+    told what is being made.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .. import preset, simulate
+    from ..plot import paper, runs
+
+    say = progress or (lambda message: None)
+    root = Path(directory)
+    (root / "figures").mkdir(parents=True, exist_ok=True)
+    (root / "tables").mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+
+    say("recomputing Tables 1-3")
+    comparisons = all_comparisons()
+    written.append(_write_text(root / "tables" / "paper_values.csv", _csv(
+        ["source", "case", "item", "printed", "computed", "difference", "status", "erratum"],
+        [[c.source, c.case, c.item, c.printed, f"{c.computed:.8g}", f"{c.difference:.3g}", c.status,
+          c.erratum or ""] for c in comparisons])))
+
+    say("simulating every table case")
+    rows = theory_vs_simulation(periods=periods)
+    header, cells = as_table(rows)
+    written.append(_write_text(root / "tables" / "theory_vs_simulation.csv", _csv(header, cells)))
+
+    figures = {
+        "fig3": ("Fig. 3: fixed-pivot limit cycles", lambda ax: paper.fig3_limit_cycles(ax=ax)),
+        "fig4": ("Fig. 4: the modified velocity plane of the sliding-pivot clock",
+                 lambda ax: paper.fig4_velocity_plane(preset("sliding-pivot"), ax=ax)),
+        "fig5": ("Fig. 5: equal-initial-energy damped modal motions",
+                 lambda ax: paper.fig5_damped_modes(preset("sliding-pivot"), ax=ax)),
+        "fig6": ("Fig. 6: exact steady state beside the constrained approximations",
+                 lambda ax: paper.fig6_steady_state(preset("sliding-pivot"), ax=ax)),
+    }
+    for name, (title, draw) in figures.items():
+        say(f"drawing {name}")
+        fig, ax = plt.subplots(figsize=(7, 5))
+        draw(ax)
+        ax.set_title(title)
+        written.append(_save(fig, root / "figures" / f"{name}.png"))
+        plt.close(fig)
+    for case in TABLE_CASES:
+        say(f"drawing sync-{case}")
+        run = simulate(preset(case), periods=periods, trajectory_periods=periods, samples_per_period=4)
+        fig = runs.plot_run(run)
+        fig.suptitle(f"{case}: exact simulation from the near in-phase start")
+        written.append(_save(fig, root / "figures" / f"sync-{case}.png"))
+        plt.close(fig)
+
+    misses = sum(c.status == "MISS" for c in comparisons)
+    written.insert(0, _write_text(root / "report.md", _markdown(comparisons, header, cells, figures, periods)))
+    return Report(directory=root, files=tuple(written), rows=tuple(rows), misses=misses)
+
+
+def _markdown(comparisons, header, cells, figures, periods) -> str:
+    from .. import __version__
+
+    counts = Counter(c.status for c in comparisons)
+    lines = [f"# huygens-sync {__version__}: Senator (2006) reproduced", "",
+             f"Made {date.today().isoformat()} by `huygens-sync reproduce`.", "",
+             "## Tables 1-3 and the quoted figures", "",
+             f"{len(comparisons)} printed values: {counts['ok']} recompute to the printed precision, "
+             f"{counts['erratum']} are errata of the paper (marked, with the reason), {counts['MISS']} miss. "
+             "All values: [tables/paper_values.csv](tables/paper_values.csv).", "",
+             "| source | case | item | printed | computed | status |", "|---|---|---|---|---|---|"]
+    for c in comparisons:
+        status = f"erratum: {c.erratum}" if c.erratum else c.status
+        lines.append(f"| {c.source} | {c.case} | {c.item} | {c.printed} | {c.computed:.6g} | {status} |")
+    lines += ["", "## The theory beside exact simulation", "",
+              f"Every case simulated exactly for {periods:g} reference periods from two starts on the "
+              "reference limit cycle (clock 2 ahead by 18°, near in-phase, and by 198°, near anti-phase). "
+              "Speeds are post-firing pendulum speeds in units of v_P; the constrained ones are the "
+              "paper's prediction along the predicted mode (Sec. 4.6).", "",
+              "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(row) + " |" for row in cells]
+    lines += ["", "## The paper's figures, recomputed", ""]
+    for name, (title, _) in figures.items():
+        lines += [f"### {title}", "", f"![{title}](figures/{name}.png)", ""]
+    lines += ["## Simulated runs", ""]
+    for case in TABLE_CASES:
+        lines += [f"### {case}", "", f"![{case}](figures/sync-{case}.png)", ""]
+    return "\n".join(lines)
+
+
+def _csv(header: list[str], rows: list[list[str]]) -> str:
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(header)
+    writer.writerows(rows)
+    return buffer.getvalue()
+
+
+def _write_text(path: Path, text: str) -> Path:
+    return atomic_write(path, lambda temporary: temporary.write_text(text, encoding="utf-8"))
+
+
+def _save(fig, path: Path) -> Path:
+    return atomic_write(path, lambda temporary: fig.savefig(temporary, dpi=110, bbox_inches="tight", format="png"))
