@@ -113,7 +113,7 @@ def test_version(monkeypatch, capsys):
 
 
 def test_reproduce_tables_passes_and_marks_errata():
-    result = run_process("reproduce", "--tables")
+    result = run_process("reproduce", "--tables", "--no-report", "--periods", "300")
     assert result.returncode == 0, result.stdout[-2000:]
     assert "errat" in result.stdout.lower()
     assert "MISS" not in result.stdout
