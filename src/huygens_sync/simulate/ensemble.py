@@ -47,9 +47,10 @@ def simulate_ensemble(systems: System | Sequence[System], *, periods: float,
     initials = list(initials) if initials is not None else [None] * len(systems)
     if len(initials) != len(systems):
         raise InvalidSystemError("initials", f"needs one entry per system ({len(systems)}), got {len(initials)}")
-    workers = workers or os.cpu_count() or 1
-    if workers < 1:
-        raise InvalidSystemError("workers", f"must be at least 1, got {workers}")
+    if workers is None:
+        workers = os.cpu_count() or 1
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InvalidSystemError("workers", f"must be a whole number ≥ 1, got {workers!r}")
 
     def member(index: int) -> Simulation:
         return simulate(systems[index], periods=periods, initial=initials[index], **options)

@@ -31,6 +31,9 @@ from ..system.assemble import AssembledSystem, state_matrix
 STEP_ANGLE = 0.7
 """Default ρh, rad: a step is 1/9 of the fastest mode's period."""
 
+MAX_STEP_ANGLE = 1.5
+"""Largest ρh, rad, allowed: beyond it a turning point may hide inside a step."""
+
 CELLS = 32
 """Cells per step: ρδ = 0.022 rad, where a Taylor series of degree 8 or 9 is exact."""
 
@@ -73,8 +76,8 @@ class Flow:
 
 def make_flow(assembled: AssembledSystem, *, step_angle: float = STEP_ANGLE, cells: int = CELLS) -> Flow:
     """Precompute the cell maps, the Taylor order and the escapement jumps of ``assembled``."""
-    if not 0.0 < step_angle <= 1.5:
-        raise ValueError(f"step_angle must be in (0, 1.5] rad, got {step_angle!r}")
+    if not 0.0 < step_angle <= MAX_STEP_ANGLE:
+        raise ValueError(f"step_angle must be in (0, {MAX_STEP_ANGLE}] rad, got {step_angle!r}")
     matrix = state_matrix(assembled)
     rho = np.abs(np.linalg.eigvals(matrix)).max()
     cell = step_angle / rho / cells

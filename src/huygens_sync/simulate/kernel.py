@@ -300,7 +300,7 @@ def advance(matrix, cell_maps, cell, order, jumps, pendulum_index, min_speed,
                 continue
             crossed = side[i] * xb < 0.0
             turning = va * vb <= 0.0 and not (va == 0.0 and vb == 0.0)
-            if turning and not crossed and t < peak_from:
+            if turning and not crossed and t + length < peak_from:
                 turning = _may_graze(side[i] * xa, side[i] * xb, side[i] * va, side[i] * vb, length, step)
             if not (crossed or turning):
                 continue
@@ -347,8 +347,8 @@ def advance(matrix, cell_maps, cell, order, jumps, pendulum_index, min_speed,
 
         if first == np.inf:                  # no crossing: accept the step
             # (calls guarded here: passing arrays to a call costs more than the step itself)
-            if t >= peak_from:
-                _record_peaks(peak_at, peak_value, length, t, counters, p_time, p_clock, p_value)
+            if t + length >= peak_from:
+                _record_peaks(peak_at, peak_value, length, t, peak_from, counters, p_time, p_clock, p_value)
             if due > counters[3]:
                 _record_samples(matrix, cell_maps, cell, z, t, length, sample_times, counters,
                                 s_state, series, w)
@@ -361,8 +361,8 @@ def advance(matrix, cell_maps, cell, order, jumps, pendulum_index, min_speed,
             continue
 
         if first > 0.0:
-            if t >= peak_from:
-                _record_peaks(peak_at, peak_value, first, t, counters, p_time, p_clock, p_value)
+            if t + first >= peak_from:
+                _record_peaks(peak_at, peak_value, first, t, peak_from, counters, p_time, p_clock, p_value)
             if due > counters[3]:
                 _record_samples(matrix, cell_maps, cell, z, t, first, sample_times, counters,
                                 s_state, series, w)
@@ -411,14 +411,22 @@ def _add_time(t, carry, dt):
 
 
 @njit(cache=True, nogil=True)
-def _record_peaks(peak_at, peak_value, until, t, counters, p_time, p_clock, p_value):
-    for i in range(peak_at.shape[0]):
-        if peak_at[i] < until:
-            k = counters[1]
-            p_time[k] = t + peak_at[i]
-            p_clock[k] = i
-            p_value[k] = peak_value[i]
-            counters[1] = k + 1
+def _record_peaks(peak_at, peak_value, until, t, peak_from, counters, p_time, p_clock, p_value):
+    """Write the turning points before ``until`` in this step and from ``peak_from`` on, in time
+    order (they are few: select the earliest, write it, strike it out)."""
+    while True:
+        i = -1
+        for k in range(peak_at.shape[0]):
+            if peak_at[k] < until and t + peak_at[k] >= peak_from and (i < 0 or peak_at[k] < peak_at[i]):
+                i = k
+        if i < 0:
+            return
+        k = counters[1]
+        p_time[k] = t + peak_at[i]
+        p_clock[k] = i
+        p_value[k] = peak_value[i]
+        counters[1] = k + 1
+        peak_at[i] = np.inf
 
 
 @njit(cache=True, nogil=True)

@@ -22,7 +22,7 @@ from ..system.assemble import AssembledSystem, assemble
 from ..system.params import InitialState, InvalidSystemError, System
 from .diagnostics import Diagnostics, LockTolerances, diagnose
 from .engine import run_flow
-from .flow import STEP_ANGLE, make_flow
+from .flow import MAX_STEP_ANGLE, STEP_ANGLE, make_flow
 from .record import CrossingRecord, PeakRecord
 from .start import mode_start, phase_start, state_from_initial
 
@@ -153,6 +153,13 @@ def simulate(system: System, *, periods: float, initial: InitialState | Sequence
     window_fraction = _positive("window_fraction", window_fraction)
     if window_fraction > 1.0:
         raise InvalidSystemError("window_fraction", f"must be at most 1, got {window_fraction!r}")
+    samples_per_period = _non_negative("samples_per_period", samples_per_period)
+    if trajectory_periods is not None:
+        trajectory_periods = _non_negative("trajectory_periods", trajectory_periods)
+    coincidence = _non_negative("coincidence", coincidence)
+    step_angle = _positive("step_angle", step_angle)
+    if step_angle > MAX_STEP_ANGLE:
+        raise InvalidSystemError("step_angle", f"must be at most {MAX_STEP_ANGLE} rad, got {step_angle!r}")
     assembled = assemble(system)
     reference = reference_clock(system.reference_pendulum, system.gravity)
     z0 = _initial_state(system, assembled, reference, initial, start_mode, energy)
@@ -200,9 +207,19 @@ def _initial_state(system, assembled, reference, initial, start_mode, energy) ->
 
 
 def _positive(name: str, value: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+    if not _is_number(value) or value <= 0:
         raise InvalidSystemError(name, f"must be a positive finite number, got {value!r}")
     return float(value)
+
+
+def _non_negative(name: str, value: float) -> float:
+    if not _is_number(value) or value < 0:
+        raise InvalidSystemError(name, f"must be a finite number ≥ 0, got {value!r}")
+    return float(value)
+
+
+def _is_number(value) -> bool:
+    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
 
 
 def _keyed(coordinates: tuple[str, ...], z: np.ndarray) -> dict:

@@ -43,8 +43,8 @@ def mode_start(assembled: AssembledSystem, reference: ReferenceClock, mode: int,
     their limit cycles.
     """
     size = assembled.size
-    if not 1 <= mode <= size:
-        raise InvalidSystemError("start_mode", f"must be a mode number from 1 to {size}, got {mode}")
+    if isinstance(mode, bool) or not isinstance(mode, (int, np.integer)) or not 1 <= mode <= size:
+        raise InvalidSystemError("start_mode", f"must be a mode number from 1 to {size}, got {mode!r}")
     if not (math.isfinite(energy) and energy > 0.0):
         raise InvalidSystemError("energy", f"must be a positive number, got {energy!r}")
     vector = undamped_modes(assembled).vectors[:, mode - 1]   # x′M_x x = 1, M_x = M/[m(1+α)]

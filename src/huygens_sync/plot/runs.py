@@ -1,0 +1,343 @@
+"""Figures of one simulated run: phase difference, speeds, frequencies, support, phase plane.
+
+Every function takes a :class:`~huygens_sync.simulate.run.Simulation` or a saved run read
+back by :func:`run_from_netcdf` (anything with the same attributes), draws on ``ax`` (a new
+figure when None) and returns the Axes.  What is drawn comes from the small pure helpers
+(``*_series``), which return plain arrays.  Time is in reference periods T (the uncoupled
+clock's limit-cycle period); matplotlib is imported only when a figure is drawn.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import tomllib
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..simulate.diagnostics import (ClockDiagnostics, Diagnostics, SyncDiagnostics,
+                                    phase_difference, wrap_degrees)
+from ..simulate.record import CrossingRecord, PeakRecord
+
+TIME_LABEL = "time (reference periods)"
+
+
+# Saved runs ----------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class SavedReference:
+    """The reference-clock numbers stored in a netCDF file: period s, ω_n rad/s, v_P m/s, x_A m."""
+
+    period: float
+    omega_n: float
+    v_P: float
+    x_A: float
+
+
+@dataclass(frozen=True)
+class SavedRun:
+    """A run read from netCDF, with the attributes of a Simulation that the plots use.
+
+    ``crossings``, ``peaks``, ``sample_times`` (s), ``samples`` (z = (q, q̇), m and m/s, over
+    ``coordinates``), ``reference``, ``diagnostics`` (rebuilt from the JSON summary),
+    ``periods``, ``summary`` (the JSON summary as a dict) and ``system`` (None if the
+    stored system file cannot be read back).
+    """
+
+    crossings: CrossingRecord
+    peaks: PeakRecord
+    sample_times: np.ndarray
+    samples: np.ndarray
+    coordinates: tuple[str, ...]
+    reference: SavedReference
+    diagnostics: Diagnostics
+    periods: float
+    summary: dict
+    system: object = None
+
+
+def _nan(value) -> float:
+    return math.nan if value is None else float(value)
+
+
+def run_from_netcdf(path: str | os.PathLike) -> SavedRun:
+    """Read a run written by :meth:`Simulation.to_netcdf` back, ready to plot or animate."""
+    import xarray as xr
+
+    from ..system.config import system_from_dict
+
+    with xr.open_dataset(path, engine="scipy") as ds:
+        ds = ds.load()
+    a = ds.attrs
+    period = float(a["reference_period_s"])
+    crossings = CrossingRecord(
+        time=ds["crossing_time"].values.astype(np.float64),
+        clock=(ds["crossing_clock"].values - 1).astype(np.int32),
+        direction=ds["direction"].values.astype(np.int8),
+        speed_before=ds["speed_before"].values.astype(np.float64),
+        speed_after=ds["speed_after"].values.astype(np.float64),
+        fired=ds["fired"].values.astype(bool))
+    peaks = PeakRecord(time=ds["peak_time"].values.astype(np.float64),
+                       clock=(ds["peak_clock"].values - 1).astype(np.int32),
+                       value=ds["peak_value"].values.astype(np.float64))
+    samples = np.hstack([ds["displacement"].values, ds["velocity"].values]).astype(np.float64)
+    summary = json.loads(a["summary_json"])
+    sync = summary["sync"]
+    lock = sync["lock_time_periods"]
+    diagnostics = Diagnostics(
+        clocks=tuple(ClockDiagnostics(
+            coordinate=c["coordinate"], firings=int(c["firings"]),
+            frequency_ratio=_nan(c["frequency_ratio"]), peak_speed_ratio=_nan(c["peak_speed_ratio"]),
+            amplitude_ratio=_nan(c["amplitude_ratio"]), stopped=bool(c["stopped"]),
+            stopped_time=c["stopped_time"]) for c in summary["clocks"]),
+        sync=SyncDiagnostics(state=sync["state"], locked=bool(sync["locked"]),
+                             phase_difference_deg=tuple(_nan(d) for d in sync["phase_difference_deg"]),
+                             lock_time=None if lock is None else lock * period,
+                             rate_seconds_per_day=sync["rate_seconds_per_day"]),
+        window=tuple(w * period for w in summary["window_periods"]))
+    try:
+        system = system_from_dict(tomllib.loads(a["system_toml"]))
+    except (KeyError, ValueError):
+        system = None
+    return SavedRun(crossings=crossings, peaks=peaks, sample_times=ds["time"].values.astype(np.float64),
+                    samples=samples, coordinates=tuple(str(c) for c in ds["coordinate"].values),
+                    reference=SavedReference(period, float(a["reference_omega_n_rad_s"]),
+                                             float(a["reference_v_P_m_s"]), float(a["reference_x_A_m"])),
+                    diagnostics=diagnostics, periods=float(a["periods"]), summary=summary, system=system)
+
+
+# Pure helpers: what the figures show ---------------------------------------------------------
+
+def n_clocks(run) -> int:
+    """Number of clocks: the pendulum coordinates x1 … xN."""
+    return sum(1 for name in run.coordinates if re.fullmatch(r"x\d+", name))
+
+
+def clock_labels(run) -> list[str]:
+    """Legend names: the clocks' names from the system if given, else ``clock 1`` …"""
+    clocks = getattr(getattr(run, "system", None), "clocks", None) or ()
+    return [(clocks[k].name if k < len(clocks) and clocks[k].name else f"clock {k + 1}")
+            for k in range(n_clocks(run))]
+
+
+def phase_difference_series(run) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Per clock 2 … N: (times in periods, unwrapped difference deg, wrapped into (−180, 180] deg).
+
+    The difference is :func:`~huygens_sync.simulate.diagnostics.phase_difference` against
+    clock 1, at the crossings of the clock.
+    """
+    series = []
+    for k in range(1, n_clocks(run)):
+        t, d = phase_difference(run.crossings, k)
+        series.append((t / run.reference.period, d, wrap_degrees(d)))
+    return series
+
+
+def break_at_wraps(x, unwrapped) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A line through the wrapped angles with no vertical jumps where they wrap.
+
+    Where consecutive points lie on different branches (one passes ±180°), the line runs on
+    to the edge (interpolated), breaks (a NaN) and resumes from the opposite edge.
+
+    Returns
+    -------
+    x_line, y_line : ndarray
+        The line's data, y in (−180, 180] degrees with NaN breaks.
+    index : ndarray of int
+        Where each input point sits in the line: ``y_line[index] == wrap_degrees(unwrapped)``.
+    """
+    x, d = np.asarray(x, dtype=float), np.asarray(unwrapped, dtype=float)
+    w = wrap_degrees(d)
+    branch = np.round((d - w) / 360.0)
+    wraps = np.flatnonzero(np.diff(branch) != 0)
+    index = np.arange(len(x)) + 3 * np.searchsorted(wraps, np.arange(len(x)), side="left")
+    x_line, y_line = np.full(len(x) + 3 * len(wraps), np.nan), np.full(len(x) + 3 * len(wraps), np.nan)
+    x_line[index], y_line[index] = x, w
+    step = d[wraps + 1] - d[wraps]
+    edge = np.where(step > 0, 180.0, -180.0)
+    crossing = x[wraps] + (x[wraps + 1] - x[wraps]) * (edge - w[wraps]) / step
+    at = index[wraps]
+    x_line[at + 1], y_line[at + 1] = crossing, edge
+    x_line[at + 2] = crossing                       # y stays NaN: the break
+    x_line[at + 3], y_line[at + 3] = crossing, -edge
+    return x_line, y_line, index
+
+
+def speed_series(run) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Per clock: (times of its fired crossings in periods, speed_after / v_P)."""
+    out = []
+    for k in range(n_clocks(run)):
+        own = run.crossings.of_clock(k)
+        out.append((own.time[own.fired] / run.reference.period, own.speed_after[own.fired] / run.reference.v_P))
+    return out
+
+
+def frequency_series(run, smooth: int = 1) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Per clock: instantaneous frequency ω/ω_n from its crossings.
+
+    Over ``smooth`` consecutive half-cycles, ω = π·smooth / (t_{i+smooth} − t_i), placed at
+    the middle of the span (times in periods).  ``smooth=2`` averages over whole cycles.
+    """
+    if int(smooth) != smooth or smooth < 1:
+        raise ValueError(f"smooth must be a positive whole number of crossings, got {smooth!r}")
+    smooth = int(smooth)
+    out = []
+    for k in range(n_clocks(run)):
+        t = np.sort(run.crossings.of_clock(k).time)
+        if len(t) <= smooth:
+            out.append((np.empty(0), np.empty(0)))
+            continue
+        span, middle = t[smooth:] - t[:-smooth], 0.5 * (t[smooth:] + t[:-smooth])
+        good = span > 0
+        ratio = math.pi * smooth / span[good] / run.reference.omega_n
+        middle = middle[good]
+        out.append((middle / run.reference.period, ratio))
+    return out
+
+
+def support_series(run) -> tuple[np.ndarray, np.ndarray] | None:
+    """(sample times in periods, support displacement y in mm), or None on a fixed support."""
+    if "y" not in run.coordinates:
+        return None
+    column = run.coordinates.index("y")
+    return run.sample_times / run.reference.period, 1000.0 * run.samples[:, column]
+
+
+def phase_plane_series(run, coordinates=("x1", "x2"), *, velocity: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """The sampled trajectory projected on two coordinates: velocities in mm/s, or displacements in mm."""
+    n = len(run.coordinates)
+    columns = []
+    for name in coordinates:
+        if name not in run.coordinates:
+            raise ValueError(f"unknown coordinate {name!r}; this run has {', '.join(run.coordinates)}")
+        columns.append(run.coordinates.index(name) + (n if velocity else 0))
+    return 1000.0 * run.samples[:, columns[0]], 1000.0 * run.samples[:, columns[1]]
+
+
+# Figures -------------------------------------------------------------------------------------
+
+def _axes(ax):
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(figsize=(8, 3.5), layout="constrained")
+    return ax
+
+
+def _note(ax, text: str) -> None:
+    ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", color="0.4")
+
+
+def plot_phase_difference(run, *, ax=None):
+    """Phase of clocks 2 … N minus clock 1 against time, wrapped into (−180°, 180°].
+
+    The line breaks where the difference wraps; a dashed vertical line marks the lock time
+    (``run.diagnostics.sync.lock_time``) when the clocks locked.  Returns the Axes.
+    """
+    ax = _axes(ax)
+    labels = clock_labels(run)
+    for k, (t, d, _) in enumerate(phase_difference_series(run), start=1):
+        x, y, _ = break_at_wraps(t, d)
+        ax.plot(x, y, lw=1.2, label=f"{labels[k]} − {labels[0]}")
+    sync = run.diagnostics.sync
+    if sync.lock_time is not None:
+        at = sync.lock_time / run.reference.period
+        ax.axvline(at, color="0.3", ls="--", lw=1, label=f"locked ({sync.state}) from {at:.0f} periods")
+        ax.annotate(f"lock {at:.0f}", (at, 1.0), xycoords=("data", "axes fraction"), xytext=(3, -12),
+                    textcoords="offset points", fontsize=8, color="0.3")
+    if n_clocks(run) < 2:
+        _note(ax, "one clock: no phase difference")
+    ax.set(xlabel=TIME_LABEL, ylabel="phase difference (deg)", ylim=(-185, 185),
+           yticks=[-180, -90, 0, 90, 180], title="phase difference")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="best", fontsize=8)
+    return ax
+
+
+def plot_speeds(run, *, ax=None):
+    """Post-firing speed of each clock (speed after its firings / v_P) against time.  Returns the Axes."""
+    ax = _axes(ax)
+    for label, (t, v) in zip(clock_labels(run), speed_series(run)):
+        ax.plot(t, v, lw=1, label=label)
+    ax.set(xlabel=TIME_LABEL, ylabel="post-firing speed / v_P (ratio)", title="post-firing speeds")
+    ax.legend(loc="best", fontsize=8)
+    return ax
+
+
+def plot_frequencies(run, *, smooth: int = 1, ax=None):
+    """Instantaneous frequency of each clock, ω/ω_n, from its crossings (see :func:`frequency_series`).
+
+    Returns the Axes.
+    """
+    ax = _axes(ax)
+    for label, (t, f) in zip(clock_labels(run), frequency_series(run, smooth)):
+        ax.plot(t, f, lw=1, label=label)
+    span = "half-cycle" if smooth == 1 else f"{smooth} half-cycles"
+    ax.set(xlabel=TIME_LABEL, ylabel="frequency ω / ω_n (ratio)", title=f"frequency (per {span})")
+    ax.ticklabel_format(axis="y", useOffset=False)
+    ax.legend(loc="best", fontsize=8)
+    return ax
+
+
+def plot_support(run, *, ax=None):
+    """Support displacement y (mm) against time from the sampled trajectory.  Returns the Axes.
+
+    A fixed support, or a run without samples, gets a note instead of a line.
+    """
+    ax = _axes(ax)
+    series = support_series(run)
+    if series is None:
+        _note(ax, "fixed support: it does not move")
+    elif len(series[0]) == 0:
+        _note(ax, "no trajectory samples (simulate with trajectory_periods > 0)")
+    else:
+        ax.plot(*series, lw=0.6, color="0.25", label="support y")
+    ax.set(xlabel=TIME_LABEL, ylabel="support displacement y (mm)", title="support")
+    return ax
+
+
+def plot_phase_plane(run, coordinates=("x1", "x2"), *, velocity: bool = True, ax=None):
+    """The sampled trajectory projected on two coordinates (velocities or displacements).
+
+    The first line is the whole sampled trajectory, the second its last 5 periods.  In-phase
+    motion of two pendulums lies along the diagonal, anti-phase along the anti-diagonal.
+    Returns the Axes.
+    """
+    ax = _axes(ax)
+    a, b = phase_plane_series(run, coordinates, velocity=velocity)
+    ax.plot(a, b, lw=0.4, color="0.7", label="sampled trajectory")
+    if len(a):
+        last = run.sample_times >= run.sample_times[-1] - 5.0 * run.reference.period
+        ax.plot(a[last], b[last], lw=1.2, color="C3", label="last 5 periods")
+        ax.legend(loc="upper right", fontsize=8)
+    else:
+        _note(ax, "no trajectory samples (simulate with trajectory_periods > 0)")
+    dot, unit = ("velocity d/dt ", "mm/s") if velocity else ("displacement ", "mm")
+    ax.set(xlabel=f"{dot}{coordinates[0]} ({unit})", ylabel=f"{dot}{coordinates[1]} ({unit})",
+           title="phase plane")
+    ax.set_aspect("equal", adjustable="datalim")
+    return ax
+
+
+def plot_run(run, *, fig=None):
+    """Overview: phase difference, post-firing speeds and support motion, one above the other.
+
+    Returns the Figure.
+    """
+    if fig is None:
+        import matplotlib.pyplot as plt
+
+        fig = plt.figure(figsize=(8, 8), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
+    plot_phase_difference(run, ax=axes[0])
+    plot_speeds(run, ax=axes[1])
+    plot_support(run, ax=axes[2])
+    for ax in axes[:-1]:
+        ax.set_xlabel("")
+    sync = run.diagnostics.sync
+    fig.suptitle(f"{run.periods:g} periods: {sync.state}"
+                 + ("" if sync.lock_time is None else f", locked from {sync.lock_time / run.reference.period:.0f}"))
+    return fig
