@@ -42,6 +42,11 @@ class ProgressBar:
             self.stream.write("\r" + " " * (len(self.label) + self.width + 30) + "\r")
             self.stream.flush()
 
+    @property
+    def callback(self):
+        """The bar itself, or None when it would stay silent (callers can then skip progress)."""
+        return self if self.enabled else None
+
     def __enter__(self) -> ProgressBar:
         return self
 

@@ -114,7 +114,7 @@ def simulate_command(
     try:
         with ProgressBar(f"simulating {periods:g} periods", enabled=not quiet) as bar:
             run = simulate(system, periods=periods, start_mode=start_mode, energy=energy,
-                           window_fraction=window_fraction, progress=bar)
+                           window_fraction=window_fraction, progress=bar.callback)
     except InvalidSystemError as error:
         _fail(f"{label}: {error}")
     if out is not None:

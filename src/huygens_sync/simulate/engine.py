@@ -76,7 +76,7 @@ def run_flow(flow: Flow, z0: np.ndarray, t_end: float, *, min_speed: np.ndarray,
         t_stop = t_end if t_end - t < 1.5 * chunk else t + chunk
         kernel.advance(flow.matrix, flow.cell_maps, flow.cell, flow.taylor_order,
                               flow.jumps, flow.pendulum_index, min_speed, window, peak_from,
-                              sample_times, z, side, clock, t_stop, counters, *c_bufs, *p_bufs, s_state)
+                              sample_times, z, side, clock, t_stop, t_end, counters, *c_bufs, *p_bufs, s_state)
         crossings.append(CrossingRecord(*(b[: counters[0]].copy() for b in c_bufs)))
         peaks.append(PeakRecord(*(b[: counters[1]].copy() for b in p_bufs)))
         samples.append(s_state[: counters[2]].copy())

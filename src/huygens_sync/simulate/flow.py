@@ -4,7 +4,7 @@ Between escapement firings the clock system is linear (Eq. 4 without the impulse
 motion over a time s is ``z(s) = exp(A s) z(0)`` exactly.  The simulator uses the exponential
 in two forms, both exact to round-off:
 
-* precomputed maps ``Φ_j = exp(A j δ)`` (scipy's Padé scaling-and-squaring) for the J + 1
+* precomputed maps ``Φ_j = exp(A j δ)`` (scaling and squaring of a Taylor series) for the J + 1
   points j = 0…J of a step h = J δ: ``Φ_J`` marches from step to step, and the others give
   exact values inside a step, so a sign change is narrowed to one *cell* of length δ by
   bisection;
@@ -23,8 +23,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
-from threadpoolctl import threadpool_limits
 
 from ..system.assemble import AssembledSystem, state_matrix
 
@@ -81,12 +79,26 @@ def make_flow(assembled: AssembledSystem, *, step_angle: float = STEP_ANGLE, cel
     matrix = state_matrix(assembled)
     rho = np.abs(np.linalg.eigvals(matrix)).max()
     cell = step_angle / rho / cells
-    with threadpool_limits(limits=1, user_api="blas"):   # idle BLAS threads make a small expm 100× slower
-        cell_maps = np.stack([scipy.linalg.expm(matrix * (j * cell)) for j in range(cells + 1)])
+    cell_maps = _cell_maps(matrix, cell, cells, rho)
     return Flow(matrix=matrix, cell=cell, cell_maps=cell_maps,
                 taylor_order=_taylor_order(matrix, cell, rho),
                 jumps=np.linalg.solve(assembled.mass, assembled.impulses.T).T.copy(),
                 pendulum_index=np.array(assembled.pendulum_index, dtype=np.int64))
+
+
+def _cell_maps(matrix: np.ndarray, cell: float, cells: int, rho: float) -> np.ndarray:
+    """exp(A j δ), j = 0…J, computed in units where q̇ ~ ρ q (so the matrix is well scaled).
+
+    (Compiled, not scipy's expm: on a small machine idle BLAS threads made each 6×6 expm
+    take milliseconds.)
+    """
+    from .kernel import exp_matrices   # numba loads here, not when the package is imported
+
+    n = matrix.shape[0] // 2
+    scale = np.concatenate([np.ones(n), np.full(n, 1.0 / rho)])
+    scaled = matrix * scale[:, None] / scale[None, :]
+    maps = exp_matrices(scaled, cell * np.arange(cells + 1.0))
+    return maps / scale[None, :, None] * scale[None, None, :]
 
 
 def _taylor_order(matrix: np.ndarray, length: float, rho: float) -> int:

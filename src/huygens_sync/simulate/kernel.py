@@ -235,10 +235,12 @@ def _may_graze(xa, xb, va, vb, length, step):
 
 @njit(cache=True, nogil=True)
 def advance(matrix, cell_maps, cell, order, jumps, pendulum_index, min_speed,
-            window, peak_from, sample_times, z, side, clock, t_stop, counters,
+            window, peak_from, sample_times, z, side, clock, t_stop, t_end, counters,
             c_time, c_clock, c_direction, c_before, c_after, c_fired,
             p_time, p_clock, p_value, s_state):
-    """Run from ``clock[0]`` to ``t_stop``; returns the status.
+    """Run from ``clock[0]`` to ``t_stop`` (at least; in whole steps) but not past ``t_end``
+    (exactly); returns the status.  Whole steps make the run independent of how a caller
+    cuts it into calls.
 
     ``cell_maps[j]`` = exp(A j·cell) for j = 0…J: a step is J cells, ``cell_maps[J]`` is Φ;
     inside a cell the motion is the Taylor series of degree ``order``.  ``z`` (state),
@@ -267,7 +269,7 @@ def advance(matrix, cell_maps, cell, order, jumps, pendulum_index, min_speed,
     carry = clock[1]
 
     while t < t_stop:
-        length = min(step, t_stop - t)
+        length = min(step, t_end - t)
         due = counters[3]
         while due < sample_times.shape[0] and sample_times[due] <= t + length:
             due += 1
@@ -437,3 +439,54 @@ def _record_samples(matrix, cell_maps, cell, z, t, until, sample_times, counters
                   s_state[counters[2]])
         counters[2] += 1
         counters[3] += 1
+
+
+@njit(cache=True, nogil=True)
+def exp_matrices(matrix, times):
+    """exp(A t) for each t: scaling and squaring around a Taylor series (no BLAS, so no idle
+    BLAS threads to wake).  Meant for small, well-scaled matrices (see :mod:`.flow`)."""
+    size = matrix.shape[0]
+    out = np.empty((times.shape[0], size, size))
+    scaled = np.empty((size, size))
+    term = np.empty((size, size))
+    product = np.empty((size, size))
+    for m in range(times.shape[0]):
+        norm = 0.0
+        for i in range(size):
+            row = 0.0
+            for j in range(size):
+                row += abs(matrix[i, j] * times[m])
+            norm = max(norm, row)
+        squarings = 0
+        while norm > 0.5:
+            norm *= 0.5
+            squarings += 1
+        factor = times[m] / 2.0**squarings
+        result = out[m]
+        for i in range(size):
+            for j in range(size):
+                scaled[i, j] = matrix[i, j] * factor
+                term[i, j] = 1.0 if i == j else 0.0
+                result[i, j] = term[i, j]
+        for k in range(1, 21):                      # ‖·‖ ≤ 0.5: 0.5²¹/21! < 1e-22
+            for i in range(size):
+                for j in range(size):
+                    acc = 0.0
+                    for l in range(size):
+                        acc += term[i, l] * scaled[l, j]
+                    product[i, j] = acc / k
+            for i in range(size):
+                for j in range(size):
+                    term[i, j] = product[i, j]
+                    result[i, j] += term[i, j]
+        for _ in range(squarings):
+            for i in range(size):
+                for j in range(size):
+                    acc = 0.0
+                    for l in range(size):
+                        acc += result[i, l] * result[l, j]
+                    product[i, j] = acc
+            for i in range(size):
+                for j in range(size):
+                    result[i, j] = product[i, j]
+    return out
