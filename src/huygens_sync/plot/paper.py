@@ -130,8 +130,8 @@ def damped_modal_motions(analysis: Analysis, modes=None, *, points_per_period: i
     """Fig. 5's equal-initial-energy motions of the related damped linear system (Sec. 4.5).
 
     All initial energy in damped mode a, in damped mode b (the real part of each complex
-    mode of the state matrix, phased for the least initial displacement energy, velocity
-    signed like x(k), energy ½) and the sum of those two states / √2 (half in each).  Marched
+    mode of the state matrix, phased for the largest initial velocity, so the displacement is
+    nearly zero, signed like x(k), energy ½) and the sum of those two states / √2 (half in each).  Marched
     with ``scipy.linalg.expm`` of the state matrix over five time constants 5/ω_decay of the
     faster-decaying mode.  Returns τ = ω_n pend t, shape (s,), and states
     (q / x_A, q̇ / (ω_n x_A)), shape (3, s, 2n).
@@ -164,12 +164,12 @@ def damped_modal_motions(analysis: Analysis, modes=None, *, points_per_period: i
 
 
 def firing_direction(analysis: Analysis, mode: int) -> np.ndarray:
-    """Δẋ / Δv = Σ_i sign(x(k)_i) M_x⁻¹ q_i: the escapements firing with the signs of 0-based ``mode``.
+    """Δẋ / Δv = Σ_i sign(x(k)_i) M_x⁻¹ q_i: the escapements firing with the signs of mode k = ``mode``.
 
     For one clock M_x⁻¹ q (Sec. 4.4); for several, the summed firing pattern of that mode
     (Eq. 14; all pendulums cross zero together, as in the motion constrained along it).
     """
-    signs = np.sign(analysis.modes.vectors[list(analysis.assembled.pendulum_index), mode])
+    signs = np.sign(analysis.modes.vectors[list(analysis.assembled.pendulum_index), mode - 1])
     signs[0] = signs[0] if signs.any() else 1.0
     return sum(s * velocity_change_direction(analysis.assembled, c) for c, s in enumerate(signs) if s)
 
@@ -183,7 +183,7 @@ def velocity_change_arrow(analysis: Analysis, coordinates=None, modes=None) -> n
     pair = _modes(analysis, modes)
     i, j = _pair(analysis, coordinates, pair)
     key = min(pair, key=lambda k: (not analysis.modes.clocklike[k], analysis.damped.decay_ratios[k]))
-    mode, change = analysis.modes.vectors[[i, j], key], firing_direction(analysis, key)[[i, j]]
+    mode, change = analysis.modes.vectors[[i, j], key], firing_direction(analysis, key + 1)[[i, j]]
     return -change * (mode @ mode) / abs(change @ mode)
 
 
@@ -251,7 +251,7 @@ def constrained_directions(analysis: Analysis, mode: int | None = None):
     the constrained limit cycle) is signed so the first pendulum's is ≥ 0.
     """
     k = (analysis.prediction.mode if mode is None else mode) - 1
-    vector, change = analysis.modes.vectors[:, k], firing_direction(analysis, k)
+    vector, change = analysis.modes.vectors[:, k], firing_direction(analysis, k + 1)
     out, first = [], analysis.assembled.pendulum_index[0]
     for label, d in ((f"along x({k + 1})", vector), ("along Δẋ", change),
                      ("half-way", halfway_direction(vector, change, analysis.assembled))):
