@@ -5,9 +5,9 @@
 >>> run = hs.simulate(hs.preset("table1-identical"), periods=300, trajectory_periods=300)
 >>> animate(run, "table1.gif")   # doctest: +SKIP
 
-The small angles of the model are drawn as they are: a pendulum hangs at x/e from its case's
-centre line, a case at u/e_case from the vertical.  Only the support's displacement is
-magnified, so that its motion can be seen at all.
+The small angles of the model are drawn as they are (unless ``swing_magnification`` is
+given): a pendulum hangs at x/e from its case's centre line, a case at u/e_case from the
+vertical.  The support's displacement is magnified, so that its motion can be seen at all.
 """
 
 from __future__ import annotations
@@ -54,17 +54,18 @@ def frame_indices(n_samples: int, fps: float, seconds: float, samples_per_period
     return np.arange(0, n_samples, stride)
 
 
-def default_magnification(run) -> float:
-    """Support magnification making its largest excursion that of the largest pendulum swing.
+def default_magnification(run, swing_magnification: float = 1.0) -> float:
+    """Support magnification making its largest excursion that of the largest pendulum swing as drawn.
 
-    max |x_k| / max |y| over the samples, at least 1; 1 on a fixed or motionless support.
+    swing_magnification · max |x_k| / max |y| over the samples, at least 1; 1 on a fixed or
+    motionless support.
     """
     if "y" not in run.coordinates or len(run.samples) == 0:
         return 1.0
     support = float(np.max(np.abs(run.samples[:, run.coordinates.index("y")])))
     pendulums = [run.coordinates.index(f"x{k + 1}") for k in range(n_clocks(run))]
     swing = float(np.max(np.abs(run.samples[:, pendulums])))
-    return max(1.0, swing / support) if support > 0 else 1.0
+    return max(1.0, swing_magnification * swing / support) if support > 0 else 1.0
 
 
 def clock_geometry(system) -> list[dict]:
@@ -73,13 +74,16 @@ def clock_geometry(system) -> list[dict]:
              "offset": c.case.offset if c.case else 0.0} for c in system.clocks]
 
 
-def poses(run, rows: np.ndarray, geometry: list[dict], spacing: float, magnification: float) -> dict:
+def poses(run, rows: np.ndarray, geometry: list[dict], spacing: float, magnification: float,
+          swing_magnification: float = 1.0) -> dict:
     """Drawn positions (m) at the sample rows ``rows``.
 
     Returns ``support`` (drawn support shift, magnification·y), and per clock arrays of shape
     (frames,): ``case_angle`` (u/e_case, rad; 0 without a case), ``case_pivot_x``,
     ``pivot_x``, ``pivot_y`` (pendulum pivot) and ``bob_x``, ``bob_y`` (mass centre); clock k
-    (0-based) hangs at rest at x = k·spacing, the support's underside at y = 0.
+    (0-based) hangs at rest at x = k·spacing, the support's underside at y = 0.  The
+    pendulum hangs at x/e from its case's centre line, the case at u/e_case from the
+    vertical; both angles are multiplied by ``swing_magnification`` (1: as they are).
     """
     q = run.samples[rows, : len(run.coordinates)]
     column = run.coordinates.index
@@ -88,11 +92,12 @@ def poses(run, rows: np.ndarray, geometry: list[dict], spacing: float, magnifica
     clocks = []
     for k, g in enumerate(geometry):
         case = g["case_length"] is not None
-        phi = q[:, column(f"u{k + 1}")] / g["case_length"] if case else np.zeros(len(rows))
+        phi = (swing_magnification * q[:, column(f"u{k + 1}")] / g["case_length"] if case
+               else np.zeros(len(rows)))
         hang = k * spacing + support
         pivot_x = hang + g["offset"] * np.sin(phi)
         pivot_y = -g["offset"] * np.cos(phi)
-        theta = phi + q[:, column(f"x{k + 1}")] / g["e"]
+        theta = phi + swing_magnification * q[:, column(f"x{k + 1}")] / g["e"]
         clocks.append({"case_angle": phi, "case_pivot_x": hang, "pivot_x": pivot_x, "pivot_y": pivot_y,
                        "bob_x": pivot_x + g["e"] * np.sin(theta), "bob_y": pivot_y - g["e"] * np.cos(theta)})
     return {"support": support, "clocks": clocks}
@@ -161,7 +166,8 @@ def _writer(suffix: str, fps: float, moving: list):
 
 def animate(run, path: str | os.PathLike, *, fps: float = 25, seconds: float | None = None,
             support_magnification: float | None = None, progress: Callable[[float], None] | None = None,
-            stroboscopic: bool = True, dpi: float = 72, figsize: tuple[float, float] = (6.4, 4.8)) -> Path:
+            stroboscopic: bool = True, swing_magnification: float = 1.0, dpi: float = 72,
+            figsize: tuple[float, float] = (6.4, 4.8)) -> Path:
     """Write an animation of ``run`` to ``path``: a GIF, or an MP4 if ffmpeg is installed.
 
     Each pendulum hangs from the support, drawn as a beam on springs that moves sideways
@@ -180,8 +186,9 @@ def animate(run, path: str | os.PathLike, *, fps: float = 25, seconds: float | N
     which swing together — the phase relation — reads true.  For example
     ``simulate(hs.preset("table1-identical"), periods=300, trajectory_periods=300)``
     (20 samples per period, clocks started 18° apart) has 6001 samples: s₀ = 9, raised to 21
-    (1.05 periods), gives 286 frames — 11.4 s at 26.25 periods per second, in which the clocks
-    drift apart, lock in anti-phase (about period 200, 7.6 s in) and swing opposite; with
+    (1.05 periods), gives 286 frames — 11.4 s at 26.25 periods per second, in which the phase
+    difference swings ever wider about 0°, slips over near period 150 and locks in anti-phase
+    (about period 200, 7.6 s in), the pendulums then swinging opposite; with
     ``stroboscopic=False`` it is 667 frames, 26.7 s at 11.25 periods per second.
 
     Parameters
@@ -205,6 +212,9 @@ def animate(run, path: str | os.PathLike, *, fps: float = 25, seconds: float | N
         Called with the fraction of frames written (0-1).
     stroboscopic : bool
         Raise the stride to just over whole periods when the fit leaves < 4 frames a period.
+    swing_magnification : float
+        Factor on the pendulum and case angles as drawn; default 1, the true small angles
+        (a 1 cm swing of a 25 cm pendulum is ±2.3°).
     dpi, figsize : float, (float, float)
         Resolution (dots per inch) and size (inches) of the frames.
 
@@ -217,7 +227,7 @@ def animate(run, path: str | os.PathLike, *, fps: float = 25, seconds: float | N
     ------
     ValueError
         For a suffix other than .gif/.mp4, an .mp4 without ffmpeg, a run without samples or
-        without its system, or non-positive ``fps``/``seconds``/``support_magnification``.
+        without its system, or a non-positive ``fps``, ``seconds``, ``dpi`` or magnification.
     """
     target = Path(path)
     suffix = target.suffix.lower()
@@ -234,14 +244,18 @@ def animate(run, path: str | os.PathLike, *, fps: float = 25, seconds: float | N
     system = getattr(run, "system", None)
     if system is None:
         raise ValueError("animating needs the run's system (its pendulum lengths), which this run lacks")
-    magnification = default_magnification(run) if support_magnification is None else support_magnification
-    if not (math.isfinite(magnification) and magnification > 0):
+    if not (isinstance(swing_magnification, (int, float)) and math.isfinite(swing_magnification)
+            and swing_magnification > 0):
+        raise ValueError(f"swing_magnification must be a positive number, got {swing_magnification!r}")
+    magnification = (default_magnification(run, swing_magnification) if support_magnification is None
+                     else support_magnification)
+    if not (isinstance(magnification, (int, float)) and math.isfinite(magnification) and magnification > 0):
         raise ValueError(f"support_magnification must be a positive number, got {magnification!r}")
 
     per_period = (run.reference.period / (run.sample_times[1] - run.sample_times[0])
                   if len(run.sample_times) > 1 else None)
     rows = frame_indices(len(run.samples), fps, seconds, per_period, stroboscopic=stroboscopic)
-    figure, update, moving = _scene(run, rows, magnification, fps, figsize, dpi)
+    figure, update, moving = _scene(run, rows, magnification, swing_magnification, fps, figsize, dpi)
     writer = _writer(suffix, fps, moving)
     handle, temporary = tempfile.mkstemp(dir=target.parent, prefix=f".{target.stem}.", suffix=f".part{suffix}")
     os.close(handle)
@@ -262,7 +276,7 @@ def animate(run, path: str | os.PathLike, *, fps: float = 25, seconds: float | N
     return target
 
 
-def _scene(run, rows: np.ndarray, magnification: float, fps: float, figsize, dpi):
+def _scene(run, rows: np.ndarray, magnification: float, swing: float, fps: float, figsize, dpi):
     """The figure and an ``update(frame)`` that moves everything to frame ``frame``."""
     from matplotlib.figure import Figure
     from matplotlib.patches import Circle, Polygon, Rectangle
@@ -270,15 +284,15 @@ def _scene(run, rows: np.ndarray, magnification: float, fps: float, figsize, dpi
     geometry = clock_geometry(run.system)
     period = run.reference.period
     depth = max(g["offset"] + g["e"] for g in geometry)
-    case_depth = [max(2.0 * g["case_length"], 1.15 * (g["offset"] + g["e"])) if g["case_length"] else 0.0
+    case_depth = [1.12 * (g["offset"] + g["e"]) + 0.07 * depth if g["case_length"] else 0.0  # encloses the pendulum
                   for g in geometry]
     width = 0.45 * max(g["e"] for g in geometry)
     spacing = 1.6 * width + 0.35 * depth
-    pose = poses(run, rows, geometry, spacing, magnification)
+    pose = poses(run, rows, geometry, spacing, magnification, swing)
     times = run.sample_times[rows]
     phases = phase_readout(run, times)
     labels = clock_labels(run)
-    moving = "y" in run.coordinates
+    sliding = "y" in run.coordinates
     n = len(geometry)
 
     two = n >= 2
@@ -289,18 +303,18 @@ def _scene(run, rows: np.ndarray, magnification: float, fps: float, figsize, dpi
         scene_ax, strip = figure.subplots(1, 1), None
     left, right = -spacing, (n - 1) * spacing + spacing
     beam = 0.06 * depth
-    bottom = -max(max(case_depth), depth) - 0.25 * depth
-    scene_ax.set(xlim=(left - 0.15 * spacing, right + 0.15 * spacing), ylim=(bottom, 0.45 * depth), aspect="equal")
+    bottom = -max(max(case_depth), depth) - 0.12 * depth
+    scene_ax.set(xlim=(left - 0.15 * spacing, right + 0.15 * spacing), ylim=(bottom, 0.15 * depth), aspect="equal")
     scene_ax.set_axis_off()
 
     ground = dict(color="0.55", lw=1)
     for k in range(n):
         scene_ax.plot([k * spacing] * 2, [0, bottom + 0.1 * depth], ls=":", **ground)  # rest lines
     beam_patch = Rectangle((left + 0.25 * spacing, 0), right - left - 0.5 * spacing, beam, color="0.3",
-                           hatch=None if moving else "//", fill=moving)
+                           hatch=None if sliding else "//", fill=sliding)
     scene_ax.add_patch(beam_patch)
     springs = []
-    if moving:
+    if sliding:
         for wall in (left, right):
             scene_ax.plot([wall, wall], [-0.5 * beam, 1.5 * beam], color="0.2", lw=3)
             springs.append(scene_ax.plot([], [], color="0.35", lw=1)[0])
@@ -312,10 +326,10 @@ def _scene(run, rows: np.ndarray, magnification: float, fps: float, figsize, dpi
             cases.append(None)
         rods.append(scene_ax.plot([], [], color=f"C{k}", lw=2)[0])
         bobs.append(scene_ax.add_patch(Circle((0, 0), 0.07 * depth, color=f"C{k}", zorder=3)))
-    readout = scene_ax.text(0.01, 0.99, "", transform=scene_ax.transAxes, va="top", family="monospace", fontsize=9)
+    readout = scene_ax.set_title(" ", loc="left", family="monospace", fontsize=9)
     compression = (times[1] - times[0]) * fps / period if len(times) > 1 else 0.0
-    scene_ax.text(0.99, 0.99, f"support ×{magnification:.3g}\n{compression:.3g} periods/s",
-                  transform=scene_ax.transAxes, va="top", ha="right", fontsize=8, color="0.4")
+    figure.suptitle(f"support motion ×{magnification:.3g}" + (f", angles ×{swing:.3g}" if swing != 1 else "")
+                    + f"; {compression:.3g} periods per second", fontsize=8, color="0.4")
 
     if two:
         traced = []
@@ -333,7 +347,7 @@ def _scene(run, rows: np.ndarray, magnification: float, fps: float, figsize, dpi
     def update(i: int) -> None:
         shift = pose["support"][i]
         beam_patch.set_x(left + 0.25 * spacing + shift)
-        if moving:
+        if sliding:
             ends = (left + 0.25 * spacing + shift, right - 0.25 * spacing + shift)
             springs[0].set_data(*_spring(left, ends[0], 0.5 * beam, beam))
             springs[1].set_data(*_spring(right, ends[1], 0.5 * beam, beam))
@@ -345,12 +359,12 @@ def _scene(run, rows: np.ndarray, magnification: float, fps: float, figsize, dpi
                 cases[k].set_xy(corners @ rot.T + [c["case_pivot_x"][i], 0.0])
             rods[k].set_data([c["pivot_x"][i], c["bob_x"][i]], [c["pivot_y"][i], c["bob_y"][i]])
             bobs[k].center = (c["bob_x"][i], c["bob_y"][i])
-        lines = [f"t = {times[i] / period:7.1f} periods"]
+        parts = [f"t = {times[i] / period:6.1f} periods"]
         for j in range(n - 1):
             value = phases[i, j]
-            shown = "   —" if math.isnan(value) else f"{value:+6.1f}°"
-            lines.append(f"{labels[j + 1]} − {labels[0]}: {shown}")
-        readout.set_text("\n".join(lines))
+            shown = "     —" if math.isnan(value) else f"{value:+6.1f}°"
+            parts.append(f"{labels[j + 1]} − {labels[0]}: {shown}")
+        readout.set_text("\n".join(["   ".join(parts[:2]), *parts[2:]]))
         if two:
             now = times[i] / period
             for x, y, line in traced:

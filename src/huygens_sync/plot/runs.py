@@ -73,17 +73,14 @@ def run_from_netcdf(path: str | os.PathLike) -> SavedRun:
         ds = ds.load()
     a = ds.attrs
     period = float(a["reference_period_s"])
-    crossings = CrossingRecord(
-        time=ds["crossing_time"].values.astype(np.float64),
-        clock=(ds["crossing_clock"].values - 1).astype(np.int32),
-        direction=ds["direction"].values.astype(np.int8),
-        speed_before=ds["speed_before"].values.astype(np.float64),
-        speed_after=ds["speed_after"].values.astype(np.float64),
-        fired=ds["fired"].values.astype(bool))
-    peaks = PeakRecord(time=ds["peak_time"].values.astype(np.float64),
-                       clock=(ds["peak_clock"].values - 1).astype(np.int32),
-                       value=ds["peak_value"].values.astype(np.float64))
-    samples = np.hstack([ds["displacement"].values, ds["velocity"].values]).astype(np.float64)
+
+    def col(name: str, dtype=np.float64, shift: int = 0) -> np.ndarray:
+        return (np.asarray(ds[name].values) - shift).astype(dtype)
+
+    crossings = CrossingRecord(col("crossing_time"), col("crossing_clock", np.int32, 1), col("direction", np.int8),
+                               col("speed_before"), col("speed_after"), col("fired", bool))
+    peaks = PeakRecord(col("peak_time"), col("peak_clock", np.int32, 1), col("peak_value"))
+    samples = np.hstack([col("displacement"), col("velocity")])
     summary = json.loads(a["summary_json"])
     sync = summary["sync"]
     lock = sync["lock_time_periods"]
@@ -129,11 +126,8 @@ def phase_difference_series(run) -> list[tuple[np.ndarray, np.ndarray, np.ndarra
     The difference is :func:`~huygens_sync.simulate.diagnostics.phase_difference` against
     clock 1, at the crossings of the clock.
     """
-    series = []
-    for k in range(1, n_clocks(run)):
-        t, d = phase_difference(run.crossings, k)
-        series.append((t / run.reference.period, d, wrap_degrees(d)))
-    return series
+    series = [phase_difference(run.crossings, k) for k in range(1, n_clocks(run))]
+    return [(t / run.reference.period, d, wrap_degrees(d)) for t, d in series]
 
 
 def break_at_wraps(x, unwrapped) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -168,11 +162,8 @@ def break_at_wraps(x, unwrapped) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def speed_series(run) -> list[tuple[np.ndarray, np.ndarray]]:
     """Per clock: (times of its fired crossings in periods, speed_after / v_P)."""
-    out = []
-    for k in range(n_clocks(run)):
-        own = run.crossings.of_clock(k)
-        out.append((own.time[own.fired] / run.reference.period, own.speed_after[own.fired] / run.reference.v_P))
-    return out
+    own = [run.crossings.of_clock(k) for k in range(n_clocks(run))]
+    return [(c.time[c.fired] / run.reference.period, c.speed_after[c.fired] / run.reference.v_P) for c in own]
 
 
 def frequency_series(run, smooth: int = 1) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -187,14 +178,10 @@ def frequency_series(run, smooth: int = 1) -> list[tuple[np.ndarray, np.ndarray]
     out = []
     for k in range(n_clocks(run)):
         t = np.sort(run.crossings.of_clock(k).time)
-        if len(t) <= smooth:
-            out.append((np.empty(0), np.empty(0)))
-            continue
-        span, middle = t[smooth:] - t[:-smooth], 0.5 * (t[smooth:] + t[:-smooth])
+        early = t[: max(len(t) - smooth, 0)]
+        span, middle = t[smooth:] - early, 0.5 * (t[smooth:] + early)
         good = span > 0
-        ratio = math.pi * smooth / span[good] / run.reference.omega_n
-        middle = middle[good]
-        out.append((middle / run.reference.period, ratio))
+        out.append((middle[good] / run.reference.period, math.pi * smooth / span[good] / run.reference.omega_n))
     return out
 
 
