@@ -597,9 +597,13 @@ def test_escapement_impulse_conserves_momentum_on_a_moving_support(system):
 
 
 @settings(max_examples=20, deadline=None)
-@given(systems(moving=False))
+@given(systems(with_cases=False, moving=False))
 def test_escapement_impulse_changes_momentum_on_a_fixed_support(system):
-    """Control for the test above: a fixed pivot takes up an impulsive reaction."""
+    """Control for the test above: a fixed pivot takes up an impulsive reaction.
+
+    (Only for pendulums hung straight from the support: in a case, the reaction may fall on
+    the case's centre of percussion, where its pivot takes up nothing, e.g. a point-mass case
+    of the pendulum's length with zero offset.)"""
     a = assemble(system)
     for k in range(system.n_clocks):
         dq = np.linalg.solve(a.mass, a.impulses[k])
