@@ -7,6 +7,9 @@ import tempfile
 from pathlib import Path
 from typing import Callable
 
+_UMASK = os.umask(0o022)
+os.umask(_UMASK)
+
 
 def atomic_write(path: str | os.PathLike, write: Callable[[Path], object]) -> Path:
     """Call ``write(temporary)`` on a temporary file beside ``path``, then rename it to ``path``.
@@ -19,6 +22,7 @@ def atomic_write(path: str | os.PathLike, write: Callable[[Path], object]) -> Pa
     temporary = Path(name)
     try:
         write(temporary)
+        os.chmod(temporary, 0o666 & ~_UMASK)     # mkstemp's 0600 is not what a user expects
         os.replace(temporary, target)
     except BaseException:
         temporary.unlink(missing_ok=True)

@@ -194,6 +194,9 @@ def reproduce_command(
         raise typer.Exit(1)
 
 
+from . import cli_figures  # noqa: E402,F401  (registers plot and animate on the app)
+
+
 def main() -> int:
     """Console-script entry point: a usage error is one line on stderr too, with status 2."""
     try:
