@@ -15,6 +15,9 @@ from .cli import InvalidSystemError, _fail, _system_from, app
 
 FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 
+MAX_SAMPLES = 200_000
+"""Trajectory samples kept for a figure of a fresh run."""
+
 PAPER_KINDS = {"fig3": "Fig. 3: fixed-pivot limit cycles", "fig4": "Fig. 4: modified velocity plane",
                "fig5": "Fig. 5: damped modal motions", "fig6": "Fig. 6: exact steady state vs constrained"}
 RUN_KINDS = {"run": "overview of a run", "phase": "phase differences", "speeds": "post-firing speeds",
@@ -153,7 +156,9 @@ def _run_for(system_file, preset_name, input_file, periods, *, whole_trajectory:
     from .simulate.run import simulate
 
     system, label = _system_from(system_file, preset_name)
+    # The whole run is sampled, at most MAX_SAMPLES states (fewer per period for long runs).
+    rate = 20.0 if whole_trajectory else min(20.0, MAX_SAMPLES / periods) if periods > 0 else 20.0
     try:
-        return simulate(system, periods=periods, trajectory_periods=periods if whole_trajectory else None)
+        return simulate(system, periods=periods, trajectory_periods=periods, samples_per_period=rate)
     except InvalidSystemError as error:
         _fail(f"{label}: {error}")
