@@ -1,0 +1,44 @@
+"""The reproduce report: every promised file, written through the CLI with reduced lengths."""
+
+from __future__ import annotations
+
+import csv
+import sys
+
+from huygens_sync.cli import main
+from huygens_sync.report.report import TABLE_CASES
+from huygens_sync.report.tables import all_comparisons
+from huygens_sync.report.theory_vs_simulation import CASES, STARTS
+
+
+def test_reproduce_writes_the_whole_report(monkeypatch, capsys, tmp_path):
+    out = tmp_path / "report"
+    monkeypatch.setattr(sys, "argv", ["huygens-sync", "reproduce", "--out", str(out), "--periods", "300", "-q"])
+    assert main() == 0
+    printed = capsys.readouterr().out
+    assert f"wrote {out / 'report.md'}" in printed
+
+    figures = ["fig3", "fig4", "fig5", "fig6", *(f"sync-{case}" for case in TABLE_CASES)]
+    for name in figures:
+        png = out / "figures" / f"{name}.png"
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+    report = (out / "report.md").read_text(encoding="utf-8")
+    assert all(f"(figures/{name}.png)" in report for name in figures)
+
+    with open(out / "tables" / "paper_values.csv", newline="", encoding="utf-8") as handle:
+        rows = list(csv.DictReader(handle))
+    assert len(rows) == len(all_comparisons())
+    assert {row["status"] for row in rows} == {"ok", "erratum"}
+    with open(out / "tables" / "theory_vs_simulation.csv", newline="", encoding="utf-8") as handle:
+        rows = list(csv.DictReader(handle))
+    two_clock_cases = [c for c in CASES if c != "sliding-pivot"]
+    assert len(rows) == 1 + len(STARTS) * len(two_clock_cases)
+    assert [p.name for p in out.rglob(".*")] == []          # no temporary files left
+
+
+def test_reproduce_refuses_a_file_as_directory(monkeypatch, capsys, tmp_path):
+    target = tmp_path / "not-a-directory"
+    target.write_text("x")
+    monkeypatch.setattr(sys, "argv", ["huygens-sync", "reproduce", "--out", str(target)])
+    assert main() == 2
+    assert "--out" in capsys.readouterr().err
