@@ -222,3 +222,49 @@ def test_progress_bar_draws_on_a_terminal_after_its_delay(monkeypatch):
     with _progress.ProgressBar("work", stream=quiet, enabled=False) as bar:
         bar(0.5)
     assert quiet.getvalue() == ""
+
+
+# ---- plot and animate ---------------------------------------------------------------------
+
+@pytest.mark.parametrize("kind, suffix, extra", [
+    ("fig3", ".png", []), ("fig4", ".svg", []), ("fig5", ".pdf", ["-p", "table1-sluggish"]),
+    ("fig6", ".png", []), ("run", ".png", ["-p", "table1-identical", "-n", "100"]),
+    ("phase", ".svg", ["-p", "table1-identical", "-n", "100"]),
+    ("phase-plane", ".png", ["-p", "table1-identical", "-n", "100", "--coordinates", "x1,y"]),
+])
+def test_plot_writes_the_format_of_its_suffix(monkeypatch, capsys, tmp_path, kind, suffix, extra):
+    out = tmp_path / f"figure{suffix}"
+    code, text, err = run(monkeypatch, capsys, "plot", kind, *extra, "--out", str(out))
+    assert code == 0 and err == "" and f"wrote {out}" in text
+    magic = {".png": b"\x89PNG", ".svg": b"<?xml", ".pdf": b"%PDF"}[suffix]
+    assert out.read_bytes().startswith(magic)
+
+
+def test_plot_a_saved_run(monkeypatch, capsys, tmp_path):
+    saved = tmp_path / "run.nc"
+    assert run(monkeypatch, capsys, "simulate", "-p", "table1-identical", "-n", "100", "--out", str(saved))[0] == 0
+    out = tmp_path / "speeds.png"
+    assert run(monkeypatch, capsys, "plot", "speeds", "--input", str(saved), "--out", str(out))[0] == 0
+    assert out.stat().st_size > 0
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["plot", "fig7", "--out", "a.png"], "KIND"),
+    (["plot", "fig4", "--out", "a.jpg"], "--out"),
+    (["plot", "run", "--input", "missing.nc", "--out", "a.png"], "--input"),
+    (["plot", "sweep", "--out", "a.png"], "--input"),
+    (["plot", "phase-plane", "-p", "fixed-pivot", "-n", "10", "--coordinates", "x1", "--out", "a.png"], "--coordinates"),
+    (["animate", "-p", "table1-identical", "--out", "a.avi"], "--out"),
+    (["animate", "-p", "table1-identical", "--out", "a.gif", "--fps", "0"], "--fps"),
+])
+def test_plot_and_animate_bad_arguments_are_one_line(monkeypatch, capsys, tmp_path, args, fragment):
+    monkeypatch.chdir(tmp_path)
+    assert_one_line_error(*run(monkeypatch, capsys, *args), fragment)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_animate_writes_a_gif(monkeypatch, capsys, tmp_path):
+    out = tmp_path / "run.gif"
+    code, text, _ = run(monkeypatch, capsys, "animate", "-p", "table1-identical", "-n", "20", "--seconds", "1",
+                        "--fps", "5", "--out", str(out))
+    assert code == 0 and out.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
