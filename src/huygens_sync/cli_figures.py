@@ -100,6 +100,8 @@ def animate_command(
     out: Path = typer.Option(..., "--out", "-o", metavar="FILE", help="run.gif, or run.mp4 where ffmpeg exists."),
     seconds: Optional[float] = typer.Option(None, "--seconds", help="Length of the animation (default ≤ 30 s)."),
     fps: float = typer.Option(25.0, "--fps", help="Frames per second."),
+    swing: float = typer.Option(4.0, "--swing-magnification",
+                                help="Draw the pendulum and case angles this many times larger (1 = true)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
     """Animate the pendulums, cases and (magnified) support, with the phase difference."""
@@ -109,7 +111,7 @@ def animate_command(
         _fail(f"--out: the suffix chooses the format and must be .gif or .mp4, got {out.name!r}")
     if not out.parent.is_dir():
         _fail(f"--out: directory {out.parent} does not exist")
-    for name, value in (("--fps", fps), ("--seconds", seconds)):
+    for name, value in (("--fps", fps), ("--seconds", seconds), ("--swing-magnification", swing)):
         if value is not None and not 0 < value < float("inf"):
             _fail(f"{name}: must be a positive number, got {value}")
     run = _run_for(system_file, preset_name, input_file, periods, whole_trajectory=True)
@@ -117,7 +119,7 @@ def animate_command(
 
     try:
         with ProgressBar("animating", enabled=not quiet) as bar:
-            animate(run, out, fps=fps, seconds=seconds, progress=bar.callback)
+            animate(run, out, fps=fps, seconds=seconds, swing_magnification=swing, progress=bar.callback)
     except ValueError as error:
         _fail(f"--out: {error}")
     typer.echo(f"wrote {out}")
