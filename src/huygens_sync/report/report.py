@@ -92,7 +92,7 @@ def write_report(directory: str | os.PathLike, *, periods: float = PERIODS,
         plt.close(fig)
     for case in TABLE_CASES:
         say(f"drawing sync-{case}")
-        run = simulate(preset(case), periods=periods, trajectory_periods=periods, samples_per_period=4)
+        run = simulate(preset(case), periods=periods, trajectory_periods=periods, samples_per_period=20)
         fig = runs.plot_run(run)
         fig.suptitle(f"{case}: exact simulation from the near in-phase start")
         written.append(_save(fig, root / "figures" / f"sync-{case}.png"))
