@@ -63,6 +63,19 @@ def _polynomial(coefficients, row, s):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _hermite_root(fa, fb, a, b):
+    """Root τ ∈ [0, 1] of the cubic with values fa, fb and slopes a, b (per unit τ) at the ends."""
+    c = 3.0 * (fb - fa) - 2.0 * a - b
+    d = 2.0 * (fa - fb) + a + b
+    tau = fa / (fa - fb)
+    for _ in range(3):
+        slope = a + tau * (2.0 * c + 3.0 * d * tau)
+        if slope != 0.0:
+            tau = min(max(tau - (fa + tau * (a + tau * (c + tau * d))) / slope, 0.0), 1.0)
+    return tau
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _polish(series, row, lo, hi, f_lo, f_hi):
     """The root of coordinate ``row`` of the series in [lo, hi] (signs differ), to round-off.
 
@@ -77,15 +90,7 @@ def _polish(series, row, lo, hi, f_lo, f_hi):
     _, slope_lo = _polynomial(series, row, lo)
     _, slope_hi = _polynomial(series, row, hi)
     width = hi - lo
-    a, b = slope_lo * width, slope_hi * width
-    c = 3.0 * (f_hi - f_lo) - 2.0 * a - b
-    d = 2.0 * (f_lo - f_hi) + a + b
-    tau = f_lo / (f_lo - f_hi)
-    for _ in range(2):
-        slope = a + tau * (2.0 * c + 3.0 * d * tau)
-        if slope != 0.0:
-            tau = min(max(tau - (f_lo + tau * (a + tau * (c + tau * d))) / slope, 0.0), 1.0)
-    s = lo + tau * width
+    s = lo + _hermite_root(f_lo, f_hi, slope_lo * width, slope_hi * width) * width
     negative_lo = f_lo < 0.0
     for _ in range(100):
         f, slope = _polynomial(series, row, s)
@@ -189,19 +194,6 @@ def _state_at(matrix, cell_maps, cell, z, s, series, w, out):
         for k in range(series.shape[0] - 1, -1, -1):
             value = value * r + series[k, j]
         out[j] = value
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _hermite_root(fa, fb, a, b):
-    """Root τ ∈ [0, 1] of the cubic with values fa, fb and slopes a, b (per unit τ) at the ends."""
-    c = 3.0 * (fb - fa) - 2.0 * a - b
-    d = 2.0 * (fa - fb) + a + b
-    tau = fa / (fa - fb)
-    for _ in range(3):
-        slope = a + tau * (2.0 * c + 3.0 * d * tau)
-        if slope != 0.0:
-            tau = min(max(tau - (fa + tau * (a + tau * (c + tau * d))) / slope, 0.0), 1.0)
-    return tau
 
 
 @njit(cache=True, nogil=True, inline="always")
