@@ -23,7 +23,7 @@ class ProgressBar:
         self.started = time.monotonic()
         self.shown = False
 
-    def __call__(self, fraction: float) -> None:
+    def __call__(self, fraction: float, detail: str = "") -> None:
         if not self.enabled:
             return
         elapsed = time.monotonic() - self.started
@@ -33,7 +33,7 @@ class ProgressBar:
         filled = int(round(self.width * fraction))
         eta = elapsed * (1.0 - fraction) / fraction if fraction > 0 else float("nan")
         self.stream.write(f"\r{self.label} [{'#' * filled}{'.' * (self.width - filled)}] "
-                          f"{100 * fraction:5.1f}%  ETA {_duration(eta)} ")
+                          f"{100 * fraction:5.1f}% {detail} ETA {_duration(eta)} ")
         self.stream.flush()
         self.shown = True
 

@@ -194,7 +194,7 @@ def reproduce_command(
         raise typer.Exit(1)
 
 
-from . import cli_figures  # noqa: E402,F401  (registers plot and animate on the app)
+from . import cli_figures, cli_sweep  # noqa: E402,F401  (register plot, animate and sweep on the app)
 
 
 def main() -> int:

@@ -1,0 +1,17 @@
+"""Parameter sweeps: theory and exact simulation over a grid, into a resumable Zarr store.
+
+>>> from huygens_sync.sweep import load_sweep, run_sweep, decode
+>>> spec = load_sweep("sweep.toml")                          # doctest: +SKIP
+>>> ds = run_sweep(spec, "sweep.zarr", workers=2)            # doctest: +SKIP
+>>> decode(ds, "state")                                      # doctest: +SKIP
+
+:mod:`.spec` reads and checks the sweep file, :mod:`.store` defines the store's layout and
+code tables, :mod:`.runner` computes the points (in this process, a process pool or Dask).
+"""
+
+from .runner import run_batch, run_sweep
+from .spec import Axis, SweepSpec, load_sweep, sweep_from_dict, sweepable_parameters
+from .store import CATEGORIES, PHASES, STATES, VARIABLES, VERDICTS, decode
+
+__all__ = ["Axis", "CATEGORIES", "PHASES", "STATES", "SweepSpec", "VARIABLES", "VERDICTS", "decode",
+           "load_sweep", "run_batch", "run_sweep", "sweep_from_dict", "sweepable_parameters"]

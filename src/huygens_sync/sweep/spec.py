@@ -1,0 +1,357 @@
+"""Sweep specifications: a base system, axes of parameter values, and starts (TOML).
+
+A sweep file::
+
+    system = "base.toml"            # a system file, relative to this file; or: preset = "…"
+    periods = 2000                  # reference periods per simulated run
+    window_fraction = 0.1           # optional (default 0.1): final fraction the diagnostics use
+    [[axis]]                        # one grid dimension per axis, in file order
+    parameter = "support.mass"      # dotted path into the system file (SI units)
+    values = { start = 10.0, stop = 1000.0, num = 40, scale = "log" }   # or "linear"; or a list
+    [[axis]]
+    parameter = "clock.2.pendulum.length"
+    factor = { start = 0.98, stop = 1.02, num = 21 }   # or a list: values = base value × factor
+    [starts]                        # optional; without it: the system's [initial] or simulate's default
+    phases = 8                      # clock 2 at 0, 45, … 315° from clock 1, other clocks at 0°
+
+Errors are :class:`InvalidSystemError` naming the field (``axis.2.values.num``) and the rule;
+every grid point is built through :func:`system_from_dict` and checked before anything runs.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import hashlib
+import json
+import math
+import os
+import tomllib
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..system.config import _reject_unknown, _require_table, load_system, system_from_dict, system_to_toml
+from ..system.params import InvalidSystemError, System, check_number
+from ..system.presets import preset
+
+_TOP_KEYS = ("system", "preset", "description", "periods", "window_fraction", "axis", "starts")
+_AXIS_KEYS = ("parameter", "values", "factor")
+_RANGE_KEYS = ("start", "stop", "num", "scale")
+_SI_UNITS = {"mass": "kg", "length": "m", "alpha": "", "c_pivot": "N·s/m", "c_air": "N·s/m",
+             "impulse": "N·s", "offset": "m", "stiffness": "N/m", "damping": "N·s/m", "min_speed": "m/s"}
+SPEC_FORMAT = 1
+"""Version of the :meth:`SweepSpec.to_dict` layout."""
+
+
+@dataclass(frozen=True, eq=False)
+class Axis:
+    """One dimension of the grid.
+
+    Attributes
+    ----------
+    parameter : str
+        Dotted path into the system file, e.g. ``clock.2.pendulum.length``.
+    values, factors : ndarray, shape (n,); factors may be None
+        The parameter's values (SI), and their ratios to the base value if given as ``factor``.
+    units : str
+        SI units (``kg``, ``N/m``, ``N·s/m``, ``m``, ``N·s``, ``m/s``, ``m/s²``; ``""`` for ``alpha``).
+    """
+
+    parameter: str
+    values: np.ndarray
+    factors: np.ndarray | None
+    units: str
+
+    def __len__(self) -> int:
+        return len(self.values)
+
+
+@dataclass(frozen=True, eq=False)
+class SweepSpec:
+    """A validated sweep: every grid point gives a valid system.
+
+    Attributes
+    ----------
+    base : System
+        The system every point starts from; ``source`` says where it came from (the
+        ``system`` path as written, or ``preset NAME``).
+    periods, window_fraction : float
+        Length of each run (reference periods), and the final fraction the diagnostics use.
+    axes : tuple of Axis
+        Grid dimensions, in order.
+    starts : tuple of float or None
+        Clock 2's phase offsets from clock 1 (deg), one run each; None: one run from the
+        system's ``[initial]`` or the simulation default.
+    """
+
+    base: System
+    source: str
+    periods: float
+    window_fraction: float
+    axes: tuple[Axis, ...]
+    starts: tuple[float, ...] | None
+    _base_data: dict = field(init=False, repr=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "_base_data", tomllib.loads(system_to_toml(self.base)))
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Number of values along each axis."""
+        return tuple(len(axis) for axis in self.axes)
+
+    @property
+    def n_points(self) -> int:
+        """Grid points (each is analyzed once and simulated once per start)."""
+        return math.prod(self.shape)
+
+    @property
+    def n_starts(self) -> int:
+        """Simulated runs per point."""
+        return 1 if self.starts is None else len(self.starts)
+
+    def values_at(self, index: tuple[int, ...]) -> dict[str, float]:
+        """Parameter path → value (SI) at grid point ``index``."""
+        if len(index) != len(self.axes):
+            raise IndexError(f"need {len(self.axes)} indices, got {len(index)}")
+        return {axis.parameter: float(axis.values[i]) for axis, i in zip(self.axes, index)}
+
+    def system_at(self, index: tuple[int, ...]) -> System:
+        """The system at grid point ``index`` (one integer per axis), built by
+        :func:`system_from_dict` from the base system with the axes' values put in."""
+        return system_from_dict(_with_values(self._base_data, self.values_at(index)))
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready and canonical: the base system as system-file text, axes in SI units."""
+        return {"format": SPEC_FORMAT, "source": self.source, "system": system_to_toml(self.base),
+                "periods": self.periods, "window_fraction": self.window_fraction,
+                "axes": [{"parameter": a.parameter, "units": a.units, "values": a.values.tolist(),
+                          "factors": None if a.factors is None else a.factors.tolist()} for a in self.axes],
+                "starts": None if self.starts is None else {"phases_deg": list(self.starts)}}
+
+    def to_json(self) -> str:
+        """:meth:`to_dict` as canonical JSON (sorted keys, no spaces, ASCII)."""
+        return _canonical(self.to_dict())
+
+    @property
+    def hash(self) -> str:
+        """sha256 (hex) of the canonical JSON of :meth:`to_dict` without ``source``: what the
+        results depend on, so renaming or moving the base system file keeps the hash."""
+        data = self.to_dict()
+        del data["source"]
+        return hashlib.sha256(_canonical(data).encode()).hexdigest()
+
+
+def _canonical(data) -> str:
+    return json.dumps(data, sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
+
+
+def load_sweep(path: str | os.PathLike) -> SweepSpec:
+    """Read and validate a sweep file; a ``system`` path is relative to the file's directory.
+
+    Raises
+    ------
+    InvalidSystemError
+        If the file cannot be read (path ``""``), is not TOML, or breaks a rule.
+    """
+    try:
+        with open(path, "rb") as handle:
+            data = tomllib.load(handle)
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as error:
+        why = (f"cannot read {os.fspath(path)}: {error.strerror}" if isinstance(error, OSError) else
+               f"{os.fspath(path)} is not UTF-8 text" if isinstance(error, UnicodeDecodeError) else
+               f"{os.fspath(path)} is not valid TOML: {error}")
+        raise InvalidSystemError("", why) from None
+    return sweep_from_dict(data, Path(path).parent)
+
+
+def sweep_from_dict(data: dict[str, Any], base_dir: str | os.PathLike = ".") -> SweepSpec:
+    """Build and validate a :class:`SweepSpec` from the parsed contents of a sweep file.
+
+    ``base_dir`` is the directory a ``system`` path is relative to (default: the current one).
+    """
+    _require_table("", data)
+    _reject_unknown("", data, _TOP_KEYS)
+    if "description" in data and not isinstance(data["description"], str):
+        raise InvalidSystemError("description", "must be a string")
+    base, source = _base_system(data, Path(base_dir))
+    _required("", data, ("periods",))
+    periods = check_number("periods", data["periods"], minimum=0.0, strict=True)
+    window = check_number("window_fraction", data.get("window_fraction", 0.1), minimum=0.0, strict=True)
+    if window > 1.0:
+        raise InvalidSystemError("window_fraction", f"must be at most 1, got {window!r}")
+    raw_axes = data.get("axis")
+    if not isinstance(raw_axes, list) or not raw_axes:
+        raise InvalidSystemError("axis", "at least one [[axis]] table is required")
+    parameters, axes = sweepable_parameters(base), {}
+    for number, raw in enumerate(raw_axes, start=1):
+        axis = _axis(f"axis.{number}", raw, base, parameters)
+        if axis.parameter in axes:
+            earlier = list(axes).index(axis.parameter) + 1
+            raise InvalidSystemError(f"axis.{number}.parameter",
+                                     f"duplicate: axis.{earlier} already sweeps {axis.parameter}")
+        axes[axis.parameter] = axis
+    starts = _starts(data["starts"], base) if "starts" in data else None
+    spec = SweepSpec(base=base, source=source, periods=periods, window_fraction=window,
+                     axes=tuple(axes.values()), starts=starts)
+    _check_grid(spec)
+    return spec
+
+
+def _base_system(data: dict, base_dir: Path) -> tuple[System, str]:
+    if ("system" in data) == ("preset" in data):
+        raise InvalidSystemError("system", "give exactly one of system (a system file) or preset (a name)")
+    key = "system" if "system" in data else "preset"
+    if not isinstance(data[key], str):
+        raise InvalidSystemError(key, f"must be a string, got {data[key]!r}")
+    if key == "preset":
+        try:
+            return preset(data["preset"]), f"preset {data['preset']}"
+        except ValueError as error:
+            raise InvalidSystemError("preset", str(error)) from None
+    try:
+        return load_system(base_dir / data["system"]), data["system"]
+    except InvalidSystemError as error:
+        raise InvalidSystemError("system", f"{data['system']}: {error}") from None
+
+
+def sweepable_parameters(system: System) -> dict[str, tuple[str, float]]:
+    """Every numeric parameter of ``system`` as dotted path → (units, value in SI)."""
+    found: dict[str, tuple[str, float]] = {"gravity": ("m/s²", system.gravity)}
+
+    def add(prefix: str, obj) -> None:
+        for f in fields(obj):
+            found[f"{prefix}.{f.name}"] = (_SI_UNITS[f.name], getattr(obj, f.name))
+
+    if system.support is not None:
+        add("support", system.support)
+    for number, clock in enumerate(system.clocks, start=1):
+        add(f"clock.{number}.pendulum", clock.pendulum)
+        if clock.case is not None:
+            add(f"clock.{number}.case", clock.case)
+        add(f"clock.{number}.escapement", clock.escapement)
+    return found
+
+
+def _axis(path: str, raw: Any, base: System, parameters: dict) -> Axis:
+    _require_table(path, raw)
+    _reject_unknown(path, raw, _AXIS_KEYS)
+    _required(path, raw, ("parameter",))
+    parameter = raw["parameter"]
+    if not isinstance(parameter, str):
+        raise InvalidSystemError(f"{path}.parameter", f"must be a string, got {parameter!r}")
+    if parameter not in parameters:
+        raise InvalidSystemError(f"{path}.parameter", _unknown_parameter(parameter, base, parameters))
+    if ("values" in raw) == ("factor" in raw):
+        raise InvalidSystemError(path, "give exactly one of values (SI) or factor (ratios of the base value)")
+    units, base_value = parameters[parameter]
+    if "values" in raw:
+        return Axis(parameter, _numbers(f"{path}.values", raw["values"]), None, units)
+    if base_value == 0.0:
+        raise InvalidSystemError(f"{path}.factor", f"the base value of {parameter} is 0, so every factor "
+                                                   f"gives 0: give values instead")
+    factors = _numbers(f"{path}.factor", raw["factor"])
+    return Axis(parameter, _frozen(base_value * factors), factors, units)
+
+
+def _unknown_parameter(parameter: str, base: System, parameters: dict) -> str:
+    parts = parameter.split(".")
+    if any(name.startswith(parameter + ".") for name in parameters):
+        return f"{parameter} is a table, not a number: name one of its fields"
+    if parts[0] in ("description", "initial") or parts[-1] == "name":
+        return f"{parameter} is not a numeric parameter" + (parts[0] == "initial") * " (sweep starts with [starts])"
+    parts += ["", ""]
+    number = int(parts[1]) if parts[0] == "clock" and parts[1].isdecimal() else None
+    if parts[0] == "support" and base.support is None:
+        return "no such field in the base system: the base system has a fixed support (no [support] table)"
+    if number is not None and not 1 <= number <= base.n_clocks:
+        return f"no such field in the base system: the base system has {base.n_clocks} clock(s)"
+    if number is not None and parts[2] == "case" and base.clocks[number - 1].case is None:
+        return f"no such field in the base system: clock {number} has no [clock.case] table"
+    hint = difflib.get_close_matches(parameter, list(parameters), n=1)
+    return "no such field in the base system" + (f" (did you mean '{hint[0]}'?)" if hint else "")
+
+
+def _numbers(path: str, raw: Any) -> np.ndarray:
+    """A list of numbers, or ``{start, stop, num, scale}``; read-only float64, distinct."""
+    if isinstance(raw, list):
+        if not raw:
+            raise InvalidSystemError(path, "needs at least one value")
+        values = np.array([check_number(f"{path}.{k}", v) for k, v in enumerate(raw, start=1)])
+    elif isinstance(raw, dict):
+        _reject_unknown(path, raw, _RANGE_KEYS)
+        _required(path, raw, ("start", "stop", "num"))
+        start, stop = (check_number(f"{path}.{key}", raw[key]) for key in ("start", "stop"))
+        num = _whole(f"{path}.num", raw["num"])
+        scale = raw.get("scale", "linear")
+        if scale not in ("linear", "log"):
+            raise InvalidSystemError(f"{path}.scale", f"must be 'linear' or 'log', got {scale!r}")
+        for key, value in (("start", start), ("stop", stop)):
+            if scale == "log" and value <= 0.0:
+                raise InvalidSystemError(f"{path}.{key}", f"a log scale needs positive start and stop, got {value!r}")
+        values = (np.geomspace if scale == "log" else np.linspace)(start, stop, num)
+    else:
+        raise InvalidSystemError(path, f"must be a list of numbers or a table {{start, stop, num, scale}}, "
+                                       f"got {type(raw).__name__}")
+    if len(np.unique(values)) != len(values):
+        raise InvalidSystemError(path, "values must be distinct")
+    return _frozen(values)
+
+
+def _frozen(values: np.ndarray) -> np.ndarray:
+    values.setflags(write=False)
+    return values
+
+
+def _starts(raw: Any, base: System) -> tuple[float, ...]:
+    _require_table("starts", raw)
+    _reject_unknown("starts", raw, ("phases",))
+    _required("starts", raw, ("phases",))
+    phases = _whole("starts.phases", raw["phases"])
+    if base.n_clocks < 2:
+        raise InvalidSystemError("starts.phases", "phase offsets need at least 2 clocks; the base system has 1")
+    return tuple(360.0 * k / phases for k in range(phases))
+
+
+def _required(path: str, raw: dict, keys) -> None:
+    for key in keys:
+        if key not in raw:
+            raise InvalidSystemError(f"{path}.{key}" if path else key, "missing (required key)")
+
+
+def _whole(path: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise InvalidSystemError(path, f"must be a whole number ≥ 1, got {value!r}")
+    return value
+
+
+def _with_values(base_data: dict, values: dict[str, float]) -> dict:
+    data = copy.deepcopy(base_data)
+    for parameter, value in values.items():
+        *tables, key = parameter.split(".")
+        target = data
+        for name in tables:
+            target = target[int(name) - 1] if name.isdecimal() else target.setdefault(name, {})
+        target[key] = value
+    return data
+
+
+def _check_grid(spec: SweepSpec) -> None:
+    """Build the system at every grid point; report the first that breaks a rule."""
+    for index in np.ndindex(spec.shape):
+        try:
+            spec.system_at(index)
+        except InvalidSystemError as error:
+            at = ", ".join(_describe(axis, k) for axis, k in zip(spec.axes, index))
+            number = next((n for n, axis in enumerate(spec.axes, start=1) if axis.parameter == error.path), None)
+            path = "axis" if number is None else \
+                f"axis.{number}.{'values' if spec.axes[number - 1].factors is None else 'factor'}"
+            raise InvalidSystemError(path, f"at grid point {at}: {error}") from None
+
+
+def _describe(axis: Axis, k: int) -> str:
+    text = f"{axis.parameter} = {axis.values[k]:.6g}" + (f" {axis.units}" if axis.units else "")
+    return text + (f" (factor {axis.factors[k]:.6g})" if axis.factors is not None else "")

@@ -1,0 +1,275 @@
+"""The sweep store: one Zarr group (format 3) that ``xarray.open_zarr`` reads as a Dataset.
+
+Dimensions: one per axis, named by its parameter path (coordinate: the values, SI; plus
+``<parameter>_factor`` when the axis was given as factors), ``start`` (coordinate
+``start_phase_deg``: clock 2's offset from clock 1, NaN for the system's own start),
+``clock`` (1..N) and ``other_clock`` (2..N).
+
+=========================  ==========================  ==========================================
+variable                   dimensions                  meaning
+=========================  ==========================  ==========================================
+``verdict``                axes                        prediction, code of :data:`VERDICTS`
+``predicted_phase``        axes                        favoured mode's pendulum phase, :data:`PHASES`
+``predicted_mode``         axes                        favoured mode number (1-based; 0: none)
+``decay_rate_ratio``       axes                        Prediction.decay_rate_ratio (NaN: None)
+``speed_ratio``            axes                        Prediction.speed_ratio (NaN: None)
+``state``                  axes, start                 simulated state, code of :data:`STATES`
+``locked``                 axes, start                 phase- and frequency-locked
+``lock_time_periods``      axes, start                 lock time, reference periods (NaN: none)
+``rate_seconds_per_day``   axes, start                 rate against the reference clock, s/day
+``phase_difference_deg``   axes, start, other_clock    clock k − clock 1 over the window, deg
+``frequency_ratio``        axes, start, clock          ω/ω_n over the window
+``peak_speed_ratio``       axes, start, clock          mean post-firing speed / v_P
+``stopped``                axes, start, clock          the clock stopped
+``done``                   axes                        the point's results are written
+=========================  ==========================  ==========================================
+
+Categorical variables are int8 codes with CF ``flag_values`` and ``flag_meanings``; code −1
+(their ``comment`` says so) means no value: a point not yet computed, or one the theory
+refused (a clocklike mode overdamped).  :func:`decode` turns codes into names.  Every
+variable is chunked along the first axis only, in the same rows, so one batch of rows
+writes whole chunks once.  Attributes: ``spec_json``, ``spec_hash``, ``huygens_sync_version``.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..system.params import InvalidSystemError
+from .spec import SweepSpec
+
+VERDICTS = ("synchronize", "no-synchronization", "uncertain", "not-applicable")
+"""Codes 0-3 of ``verdict``."""
+PHASES = ("same", "opposite", "mixed", "single")
+"""Codes 0-3 of ``predicted_phase``."""
+STATES = ("anti-phase", "in-phase", "locked", "drifting", "stopped", "running")
+"""Codes 0-5 of ``state``."""
+CATEGORIES = {"verdict": VERDICTS, "predicted_phase": PHASES, "state": STATES}
+"""Code table of each categorical variable."""
+STORE_MARK = "huygens-sync sweep"
+"""Value of the ``huygens_sync_store`` attribute that marks a sweep store."""
+
+_FILL = {"f8": np.nan, "i1": -1, "i2": 0, "bool": False}
+_NO_VALUE = "code -1: no value (not computed yet, or the theory refused the point: a clocklike mode is overdamped)"
+
+
+@dataclass(frozen=True)
+class Variable:
+    """One data variable: dimensions after the axes (``start``, ``clock``…), dtype, units."""
+
+    name: str
+    extra: tuple[str, ...]
+    dtype: str
+    units: str
+    long_name: str
+
+
+VARIABLES = (
+    Variable("verdict", (), "i1", "", "predicted verdict (Senator 2006)"),
+    Variable("predicted_phase", (), "i1", "", "pendulum phase pattern of the favoured mode"),
+    Variable("predicted_mode", (), "i2", "", "favoured clocklike mode number (1-based, 0: none)"),
+    Variable("decay_rate_ratio", (), "f8", "", "favoured mode's decay rate over the smallest other"),
+    Variable("speed_ratio", (), "f8", "", "favoured mode's constrained pendulum speed over the best other"),
+    Variable("state", ("start",), "i1", "", "simulated synchronization state"),
+    Variable("locked", ("start",), "bool", "", "phase- and frequency-locked over the window"),
+    Variable("lock_time_periods", ("start",), "f8", "periods", "lock time in reference periods"),
+    Variable("rate_seconds_per_day", ("start",), "f8", "s/day", "rate against the reference clock"),
+    Variable("phase_difference_deg", ("start", "other_clock"), "f8", "deg",
+             "phase of clock k minus clock 1 over the window"),
+    Variable("frequency_ratio", ("start", "clock"), "f8", "", "window frequency over ω_n"),
+    Variable("peak_speed_ratio", ("start", "clock"), "f8", "", "mean post-firing speed over v_P"),
+    Variable("stopped", ("start", "clock"), "bool", "", "the clock stopped"),
+)
+
+
+def _extra_sizes(spec: SweepSpec) -> dict[str, int]:
+    n = spec.base.n_clocks
+    return {"start": spec.n_starts, "clock": n, "other_clock": n - 1}
+
+
+def empty_results(spec: SweepSpec, rows: int) -> dict[str, np.ndarray]:
+    """Fill-valued arrays for ``rows`` rows of the first axis, one per :data:`VARIABLES` entry."""
+    sizes = _extra_sizes(spec)
+    return {v.name: np.full((rows, *spec.shape[1:], *(sizes[d] for d in v.extra)), _FILL[v.dtype],
+                            dtype=v.dtype) for v in VARIABLES}
+
+
+def decode(dataset, name: str) -> np.ndarray:
+    """The names of a categorical variable's codes (``""`` for −1, no value), same shape.
+
+    Parameters
+    ----------
+    dataset : xarray.Dataset
+        A sweep store as opened by ``xarray.open_zarr``.
+    name : str
+        ``verdict``, ``predicted_phase`` or ``state``.
+    """
+    variable = dataset[name]
+    codes = np.asarray(variable.values)
+    meanings = variable.attrs["flag_meanings"].split()
+    names = np.full(codes.shape, "", dtype=f"<U{max(map(len, meanings))}")
+    for value, meaning in zip(variable.attrs["flag_values"], meanings):
+        names[codes == value] = meaning
+    return names
+
+
+def _zarr():
+    try:
+        import zarr
+    except ImportError:
+        zarr = None
+    if zarr is None or int(zarr.__version__.split(".")[0]) < 3:
+        raise InvalidSystemError("--out", "a sweep store needs zarr ≥ 3 (pip install 'zarr>=3')")
+    return zarr
+
+
+@dataclass(frozen=True)
+class SweepStore:
+    """An open sweep store: its path, its Zarr arrays by name, and rows per chunk (= per batch)."""
+
+    path: Path
+    arrays: dict
+    rows: int
+
+    @classmethod
+    def open(cls, zarr, path: Path) -> SweepStore:
+        group = zarr.open_group(path, mode="r+", use_consolidated=False)
+        arrays = {v.name: group[v.name] for v in VARIABLES} | {"done": group["done"]}
+        return cls(path, arrays, int(arrays["done"].chunks[0]))
+
+    @property
+    def batches(self) -> list[tuple[int, int]]:
+        """(first, stop) rows of the first axis of each batch, in order."""
+        total = self.arrays["done"].shape[0]
+        return [(first, min(first + self.rows, total)) for first in range(0, total, self.rows)]
+
+    def pending(self) -> list[tuple[int, int]]:
+        """The batches not all done; a chunk that cannot be read (cut short or corrupted by a
+        kill) is not done."""
+        try:
+            done = self.arrays["done"][...]
+            return [(first, stop) for first, stop in self.batches if not done[first:stop].all()]
+        except Exception:
+            return [batch for batch in self.batches if not self._is_done(*batch)]
+
+    def _is_done(self, first: int, stop: int) -> bool:
+        try:
+            return bool(np.all(self.arrays["done"][first:stop]))
+        except Exception:
+            return False
+
+    def write(self, first: int, stop: int, results: dict[str, np.ndarray]) -> None:
+        """Write a batch's results (whole chunks), then its ``done`` flags."""
+        for variable in VARIABLES:
+            self.arrays[variable.name][first:stop] = results[variable.name]
+        self.arrays["done"][first:stop] = True
+
+
+def open_store(path: str | os.PathLike, spec: SweepSpec, *, rows: int, overwrite: bool = False) -> SweepStore:
+    """Open the store at ``path`` for ``spec``, creating it if absent.
+
+    Parameters
+    ----------
+    rows : int
+        Rows of the first axis per chunk for a new store; an existing one keeps its own.
+    overwrite : bool
+        Replace a store made by a different spec (default False: refuse).  A path that is not
+        a sweep store is never replaced.
+
+    Raises
+    ------
+    InvalidSystemError
+        With path ``--out``: the path is not a sweep store, or was made by another spec.
+    """
+    zarr = _zarr()
+    path = Path(path)
+    if path.exists() and not (path.is_dir() and not any(path.iterdir())):
+        group = _existing_group(zarr, path)
+        if group is None:
+            raise InvalidSystemError("--out", f"{path} exists and is not a huygens-sync sweep store; "
+                                              f"refusing to touch it")
+        if group.attrs.get("spec_hash") == spec.hash:
+            return SweepStore.open(zarr, path)
+        if not overwrite:
+            raise InvalidSystemError("--out", f"{path} was made by a different sweep spec; use --overwrite "
+                                              f"to replace it, or choose another path")
+    if not path.parent.is_dir():
+        raise InvalidSystemError("--out", f"directory {path.parent} does not exist")
+    try:
+        _create(zarr, path, spec, rows)
+    except OSError as error:
+        raise InvalidSystemError("--out", f"cannot write {path}: {error.strerror or error}") from None
+    return SweepStore.open(zarr, path)
+
+
+def _existing_group(zarr, path: Path):
+    try:
+        group = zarr.open_group(path, mode="r+", use_consolidated=False)
+        return group if group.attrs.get("huygens_sync_store") == STORE_MARK and "done" in group else None
+    except Exception:
+        return None
+
+
+def _create(zarr, path: Path, spec: SweepSpec, rows: int) -> None:
+    """Write the empty store beside ``path`` and move it into place (replacing an old store)."""
+    from .. import __version__
+
+    temporary = Path(tempfile.mkdtemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp"))
+    try:
+        group = zarr.open_group(temporary / "store", mode="w", zarr_format=3)
+        axes = tuple(axis.parameter for axis in spec.axes)
+        sizes = _extra_sizes(spec)
+        coordinates = []
+
+        def array(name, dims, values=None, *, dtype="f8", attrs, chunked=False):
+            shape = tuple(len(spec.axes[axes.index(d)]) if d in axes else sizes[d] for d in dims)
+            chunks = tuple(max(1, rows if chunked and k == 0 else size) for k, size in enumerate(shape))
+            target = group.create_array(name, shape=shape, chunks=chunks, dtype=dtype, fill_value=_FILL[dtype],
+                                        dimension_names=dims, attributes=attrs)
+            if values is not None:
+                target[...] = values
+
+        for axis in spec.axes:
+            array(axis.parameter, (axis.parameter,), axis.values,
+                  attrs={"units": axis.units, "long_name": f"{axis.parameter} (system file path)"})
+            if axis.factors is not None:
+                coordinates.append(f"{axis.parameter}_factor")
+                array(coordinates[-1], (axis.parameter,), axis.factors,
+                      attrs={"units": "", "long_name": f"{axis.parameter} over its base value"})
+        phases = np.array(spec.starts if spec.starts is not None else [np.nan])
+        coordinates.append("start_phase_deg")
+        array("start_phase_deg", ("start",), phases,
+              attrs={"units": "deg", "long_name": "clock 2's start phase ahead of clock 1 (NaN: system default)"})
+        n = spec.base.n_clocks
+        array("clock", ("clock",), np.arange(1, n + 1), dtype="i2", attrs={"units": "", "long_name": "clock number"})
+        array("other_clock", ("other_clock",), np.arange(2, n + 1), dtype="i2",
+              attrs={"units": "", "long_name": "clock number (against clock 1)"})
+        for v in VARIABLES:
+            attrs = {"units": v.units, "long_name": v.long_name}
+            if v.name in CATEGORIES:
+                attrs.update(flag_values=list(range(len(CATEGORIES[v.name]))),
+                             flag_meanings=" ".join(CATEGORIES[v.name]), comment=_NO_VALUE)
+            array(v.name, (*axes, *v.extra), dtype=v.dtype, attrs=attrs, chunked=True)
+        array("done", axes, dtype="bool", attrs={"units": "", "long_name": "results of the point are written"},
+              chunked=True)
+        group.attrs.update({
+            "title": "huygens-sync parameter sweep", "huygens_sync_store": STORE_MARK,
+            "spec_json": spec.to_json(), "spec_hash": spec.hash, "huygens_sync_version": __version__,
+            "source": spec.source, "periods": spec.periods, "window_fraction": spec.window_fraction,
+            "coordinates": " ".join(coordinates)})
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message="Consolidated metadata", category=UserWarning)
+            zarr.consolidate_metadata(temporary / "store")
+        old = temporary / "old"
+        if path.exists():
+            os.replace(path, old)   # a store being overwritten, or an empty directory
+        os.replace(temporary / "store", path)
+    finally:
+        shutil.rmtree(temporary, ignore_errors=True)
