@@ -169,8 +169,12 @@ def phase_difference(crossings: CrossingRecord, clock: int, *,
     crossing span are dropped.  Returns (times in s, difference in degrees, unwrapped:
     continuous along the run, defined up to one multiple of 360°; wrap with :func:`wrap_degrees`).
     """
-    times, phase = _phase_of(crossings.of_clock(clock))
-    ref_times, ref_phase = _phase_of(crossings.of_clock(reference_clock))
+    return _phase_difference(crossings.of_clock(clock), crossings.of_clock(reference_clock))
+
+
+def _phase_difference(own: CrossingRecord, reference: CrossingRecord) -> tuple[np.ndarray, np.ndarray]:
+    times, phase = _phase_of(own)
+    ref_times, ref_phase = _phase_of(reference)
     if len(ref_times) == 0:
         return np.empty(0), np.empty(0)
     keep = (times >= ref_times[0]) & (times <= ref_times[-1])
@@ -182,9 +186,8 @@ def _mean_or_nan(values: np.ndarray) -> float:
     return float(np.mean(values)) if len(values) else math.nan
 
 
-def _clock(crossings: CrossingRecord, peaks: PeakRecord, k: int, coordinate: str, t_start: float,
+def _clock(own: CrossingRecord, peaks: PeakRecord, k: int, coordinate: str, t_start: float,
            window: tuple[float, float], reference: ReferenceClock) -> tuple[ClockDiagnostics, float]:
-    own = crossings.of_clock(k)
     t0, t1 = window
     in_run = (own.time >= t_start) & (own.time <= t1)
     in_window = (own.time >= t0) & (own.time <= t1)
@@ -239,7 +242,8 @@ def diagnose(crossings: CrossingRecord, peaks: PeakRecord, *, coordinates: tuple
     if not 0.0 < window_fraction <= 1.0:
         raise ValueError(f"window_fraction must be in (0, 1], got {window_fraction}")
     window = (t_end - window_fraction * (t_end - t_start), float(t_end))
-    results = [_clock(crossings, peaks, k, name, t_start, window, reference)
+    per_clock = [crossings.of_clock(k) for k in range(len(coordinates))]
+    results = [_clock(per_clock[k], peaks, k, name, t_start, window, reference)
                for k, name in enumerate(coordinates)]
     clocks = tuple(r[0] for r in results)
     omegas = np.array([r[1] for r in results])
@@ -249,7 +253,7 @@ def diagnose(crossings: CrossingRecord, peaks: PeakRecord, *, coordinates: tuple
         state = "stopped" if any_stopped else "running"
         return Diagnostics(clocks, SyncDiagnostics(state, False, (), None, rate), window)
 
-    series = [phase_difference(crossings, k) for k in range(1, len(clocks))]
+    series = [_phase_difference(per_clock[k], per_clock[0]) for k in range(1, len(clocks))]
     series = [(t[t <= window[1]], d[t <= window[1]]) for t, d in series]
     in_window = [d[t >= window[0]] for t, d in series]
     means = [_mean_or_nan(d) for d in in_window]

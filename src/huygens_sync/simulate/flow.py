@@ -109,6 +109,6 @@ def _taylor_order(matrix: np.ndarray, length: float, rho: float) -> int:
     term = np.eye(2 * n)
     for order in range(1, 60):
         term = scaled @ term / order
-        if order >= 4 and np.linalg.norm(term, 2) < TAYLOR_TOLERANCE:
+        if order >= 4 and np.sqrt(np.sum(term * term)) < TAYLOR_TOLERANCE:   # Frobenius ≥ 2-norm
             return order
     raise RuntimeError("the Taylor series of exp(A δ) does not converge; the system is too stiff")

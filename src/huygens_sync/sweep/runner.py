@@ -169,6 +169,7 @@ def _point(spec: SweepSpec, index: tuple[int, ...], out: dict, local: tuple[int,
             out["frequency_ratio"][(*at, k)] = clock.frequency_ratio
             out["peak_speed_ratio"][(*at, k)] = clock.peak_speed_ratio
             out["stopped"][(*at, k)] = clock.stopped
+            out["firings"][(*at, k)] = clock.firings
 
 
 def _nan(value: float | None) -> float:
@@ -190,9 +191,9 @@ def _run_pool(spec: SweepSpec, pending, processes: int, finished) -> None:
     except BaseException:
         for process in list((getattr(pool, "_processes", None) or {}).values()):
             process.terminate()
-        raise
-    finally:
         pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)    # (children left exiting in the background slow what comes next)
 
 
 def _distributed(scheduler):

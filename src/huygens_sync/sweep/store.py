@@ -56,7 +56,7 @@ CATEGORIES = {"verdict": VERDICTS, "predicted_phase": PHASES, "state": STATES}
 STORE_MARK = "huygens-sync sweep"
 """Value of the ``huygens_sync_store`` attribute that marks a sweep store."""
 
-_FILL = {"f8": np.nan, "i1": -1, "i2": 0, "bool": False}
+_FILL = {"f8": np.nan, "i1": -1, "i2": 0, "i4": -1, "bool": False}
 _NO_VALUE = "code -1: no value (not computed yet, or the theory refused the point: a clocklike mode is overdamped)"
 
 
@@ -86,6 +86,7 @@ VARIABLES = (
     Variable("frequency_ratio", ("start", "clock"), "f8", "", "window frequency over ω_n"),
     Variable("peak_speed_ratio", ("start", "clock"), "f8", "", "mean post-firing speed over v_P"),
     Variable("stopped", ("start", "clock"), "bool", "", "the clock stopped"),
+    Variable("firings", ("start", "clock"), "i4", "", "escapement firings over the run (-1: not computed)"),
 )
 
 

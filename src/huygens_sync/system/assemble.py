@@ -22,6 +22,7 @@ impulse is I in the pendulum's own row (Eq. 5, q of Eqs. 15-16).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -101,8 +102,13 @@ def coordinate_names(system: System) -> tuple[str, ...]:
     return tuple(names)
 
 
+@lru_cache(maxsize=256)
 def assemble(system: System) -> AssembledSystem:
-    """Assemble the matrices of ``system`` from its energies (see the module docstring)."""
+    """Assemble the matrices of ``system`` from its energies (see the module docstring).
+
+    Systems are immutable and the matrices read-only, so the result is cached: analysis and
+    simulation of one system share one assembly.
+    """
     names = coordinate_names(system)
     index = {name: i for i, name in enumerate(names)}
     n = len(names)

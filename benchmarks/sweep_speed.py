@@ -1,0 +1,132 @@
+"""How fast does a sweep run, against the single-system kernel rate × cores?  A script, not a test.
+
+    python benchmarks/sweep_speed.py [--quick]
+
+A 1000-point sweep of table1-sluggish (support mass × support damping, 40 × 25) for 2000
+reference periods each, on all cores, into a fresh Zarr store.  In the same run, the
+single-system rate is measured: the compiled loop (``engine.run_flow``) on one core for the
+same system and length.  The sweep's firings per second (firings counted in the store) are
+compared with that rate × the number of workers; the target is ≥ 70 %.  Prints one JSON
+document to stdout, notes to stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+from threadpoolctl import threadpool_limits
+
+import huygens_sync as hs
+from huygens_sync.analysis.reference import reference_clock
+from huygens_sync.simulate.engine import run_flow
+from huygens_sync.simulate.flow import make_flow
+from huygens_sync.simulate.start import phase_start
+from huygens_sync.sweep.runner import run_sweep
+from huygens_sync.sweep.spec import sweep_from_dict
+
+TARGET = 0.70
+PAUSE = 10.0
+"""Seconds of rest after all-core work, before a one-core measurement."""
+FULL = {"masses": 40, "dampings": 25, "periods": 2000, "repeats": 5}
+QUICK = {"masses": 8, "dampings": 5, "periods": 500, "repeats": 3}
+
+
+def note(message: str) -> None:
+    print(f"[{time.strftime('%H:%M:%S')}] {message}", file=sys.stderr, flush=True)
+
+
+def spec_for(size: dict):
+    return sweep_from_dict({
+        "preset": "table1-sluggish", "periods": size["periods"],
+        "axis": [{"parameter": "support.mass", "values": {"start": 30.0, "stop": 300.0,
+                                                          "num": size["masses"], "scale": "log"}},
+                 {"parameter": "support.damping", "factor": {"start": 0.3, "stop": 3.0,
+                                                              "num": size["dampings"], "scale": "log"}}]})
+
+
+def kernel_rate(periods: float, repeats: int) -> list[float]:
+    """Firings per second of the compiled loop alone, one core, the base system."""
+    system = hs.preset("table1-sluggish")
+    assembled = hs.assemble(system)
+    reference = reference_clock(system.reference_pendulum, system.gravity)
+    flow = make_flow(assembled)
+    z0 = phase_start(assembled, reference)
+    options = dict(min_speed=np.zeros(system.n_clocks), window=1e-12 * reference.period, peak_from=np.inf,
+                   sample_times=np.empty(0), crossings_per_second=4.4 / reference.period)
+    run_flow(flow, z0, 10 * reference.period, **options)              # warm-up
+    rates = []
+    with threadpool_limits(limits=1, user_api="blas"):
+        for _ in range(repeats):
+            started = time.perf_counter()
+            raw = run_flow(flow, z0, periods * reference.period, **options)
+            rates.append(int(raw.crossings.fired.sum()) / (time.perf_counter() - started))
+    return rates
+
+
+def parallel_kernel_rate(periods: float, workers: int) -> float:
+    """Firings per second of ``workers`` copies of the loop running at once on threads (it
+    releases the GIL): the machine's real ceiling with every core busy."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(workers) as pool:
+        return sum(pool.map(lambda _: kernel_rate(periods, 1)[0], range(workers)))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="a ~25× smaller sweep, for a smoke run")
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    args = parser.parse_args()
+    size = QUICK if args.quick else FULL
+    spec = spec_for(size)
+    note(f"kernel rate, one core, {size['periods']} periods × {size['repeats']}")
+    kernel = kernel_rate(size["periods"], size["repeats"])
+    note(f"kernel rate, {args.workers} copies at once")
+    parallel = [parallel_kernel_rate(size["periods"], args.workers) for _ in range(size["repeats"])]
+    time.sleep(PAUSE)
+    with tempfile.TemporaryDirectory() as folder:
+        store = Path(folder) / "bench.zarr"
+        note(f"sweep of {spec.n_points} points on {args.workers} workers")
+        started = time.perf_counter()
+        run_sweep(spec, store, workers=args.workers)
+        wall = time.perf_counter() - started
+        firings = int(xr.open_zarr(store, chunks=None)["firings"].values.sum())
+    # Right after both cores were busy this machine runs one loop at about half speed for a
+    # few seconds (seen with any CPU-bound load, not only sweeps): wait it out.
+    time.sleep(PAUSE)
+    note("kernel rate again (the machine may have changed)")
+    kernel += kernel_rate(size["periods"], size["repeats"])
+    single = statistics.median(kernel)
+    ceiling = statistics.median(parallel)
+    sweep_rate = firings / wall
+    efficiency = sweep_rate / (single * args.workers)
+    print(json.dumps({
+        "benchmark": "huygens-sync sweep speed", "mode": "quick" if args.quick else "full",
+        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "machine": {"cpu_count": os.cpu_count(), "load_average_end": list(os.getloadavg())},
+        "sweep": {"points": spec.n_points, "periods_per_point": size["periods"], "workers": args.workers,
+                  "firings": firings, "wall_seconds": wall, "firings_per_second": sweep_rate,
+                  "what": "whole run_sweep call: spec grid, analysis of every point, simulation, store writes"},
+        "single_system_kernel": {"median": single, "repeats": kernel,
+                                 "what": "engine.run_flow of the base system, one core, firings/s"},
+        "parallel_kernel": {"median": ceiling, "repeats": parallel,
+                            "what": f"{args.workers} copies of run_flow at once on threads, total firings/s"},
+        "efficiency": {"measured": efficiency, "threshold": TARGET, "met": efficiency >= TARGET,
+                       "what": "sweep firings/s over (one-core kernel firings/s × workers)"},
+        "efficiency_vs_parallel_kernel": {"measured": sweep_rate / ceiling,
+                                          "what": "sweep firings/s over the all-cores kernel ceiling"},
+    }, indent=2))
+
+
+if __name__ == "__main__":
+    main()
