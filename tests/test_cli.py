@@ -268,3 +268,53 @@ def test_animate_writes_a_gif(monkeypatch, capsys, tmp_path):
     code, text, _ = run(monkeypatch, capsys, "animate", "-p", "table1-identical", "-n", "20", "--seconds", "1",
                         "--fps", "5", "--out", str(out))
     assert code == 0 and out.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+
+
+# ---- sweep ------------------------------------------------------------------------------
+
+SMALL_SWEEP = """preset = "table1-sluggish"
+periods = 60
+[[axis]]
+parameter = "support.mass"
+values = [40.0, 80.0]
+"""
+
+
+def test_sweep_writes_a_store_and_resumes_it(monkeypatch, capsys, tmp_path):
+    import xarray as xr
+
+    spec, store = tmp_path / "spec.toml", tmp_path / "s.zarr"
+    spec.write_text(SMALL_SWEEP, encoding="utf-8")
+    code, out, err = run(monkeypatch, capsys, "sweep", str(spec), "--out", str(store), "--workers", "1")
+    assert code == 0 and err == "" and "2 of 2 points done" in out
+    first = xr.open_zarr(store, chunks=None).load()
+    assert run(monkeypatch, capsys, "sweep", str(spec), "--out", str(store), "--workers", "1")[0] == 0
+    xr.testing.assert_identical(first, xr.open_zarr(store, chunks=None).load())
+    plot = tmp_path / "map.png"
+    assert run(monkeypatch, capsys, "plot", "sweep", "--input", str(store), "--out", str(plot))[0] == 0
+    assert plot.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_sweep_refuses_a_changed_spec_unless_overwrite(monkeypatch, capsys, tmp_path):
+    spec, store = tmp_path / "spec.toml", tmp_path / "s.zarr"
+    spec.write_text(SMALL_SWEEP, encoding="utf-8")
+    assert run(monkeypatch, capsys, "sweep", str(spec), "--out", str(store), "-w", "1")[0] == 0
+    spec.write_text(SMALL_SWEEP.replace("periods = 60", "periods = 70"), encoding="utf-8")
+    assert_one_line_error(*run(monkeypatch, capsys, "sweep", str(spec), "--out", str(store), "-w", "1"),
+                          "--out", "different")
+    assert run(monkeypatch, capsys, "sweep", str(spec), "--out", str(store), "-w", "1", "--overwrite")[0] == 0
+
+
+@pytest.mark.parametrize("text, fragment", [
+    (SMALL_SWEEP.replace("support.mass", "support.mas"), "axis.1.parameter"),
+    (SMALL_SWEEP.replace("[40.0, 80.0]", "[40.0, -1.0]"), "support.mass"),
+    (SMALL_SWEEP.replace("periods = 60", "periods = 0"), "periods"),
+    (SMALL_SWEEP + "colour = 1\n", "colour"),
+    ("preset = 'table1-sluggish'\nperiods = 5\n[[axis]]\nparameter = 'support.mass'\n"
+     "values = { start = 1.0, stop = 10.0, num = 0 }\n", "axis.1.values.num"),
+])
+def test_sweep_bad_specs_are_one_line(monkeypatch, capsys, tmp_path, text, fragment):
+    spec, store = tmp_path / "spec.toml", tmp_path / "s.zarr"
+    spec.write_text(text, encoding="utf-8")
+    assert_one_line_error(*run(monkeypatch, capsys, "sweep", str(spec), "--out", str(store)), fragment)
+    assert not store.exists()
