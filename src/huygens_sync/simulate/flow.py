@@ -92,7 +92,7 @@ def _cell_maps(matrix: np.ndarray, cell: float, cells: int, rho: float) -> np.nd
     (Compiled, not scipy's expm: on a small machine idle BLAS threads made each 6×6 expm
     take milliseconds.)
     """
-    from .kernel import exp_matrices   # numba loads here, not when the package is imported
+    from .expm import exp_matrices   # numba loads here, not when the package is imported
 
     n = matrix.shape[0] // 2
     scale = np.concatenate([np.ones(n), np.full(n, 1.0 / rho)])

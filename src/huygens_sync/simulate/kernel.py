@@ -11,7 +11,9 @@ buffer is full) and updates the state in place.  Each pass of the loop:
      turning points are also where amplitudes are recorded, from ``peak_from`` on;
 3. refines each crossing time to round-off: bisection over the step's cells (exact values
    ``Φ_j z`` from the precomputed cell maps) finds the cell, where the short Taylor
-   polynomial of the coordinate is solved by safeguarded Newton iteration; the earliest
+   polynomial of the coordinate is solved by safeguarded Newton iteration (plain crossings
+   are refined earliest-first by their cubic-Hermite estimates, and one that cannot fire
+   with the earliest is left for the next step, which the firing changes anyway); the earliest
    crossing and every other one within ``window`` seconds of it fire *together* at that
    instant, each with the direction it crosses in, so exactly simultaneous firings give the
    summed impulse of Eq. (15);
@@ -32,16 +34,13 @@ Edge cases, by design:
 * a pendulum that never reaches zero again simply never fires; the run goes on to ``t_stop``.
 
 Limitation: a grazing swing whose velocity also changes sign twice inside one step (both x
-and ẋ ≈ 0 within ρh ≤ 1 rad) is not resolved.
+and ẋ ≈ 0 within one step, ρh ≤ 1.5 rad) is not resolved.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
-
-_FAST = {"reassoc", "contract", "nsz", "arcp"}
-"""Floating-point licences that allow vectorised sums; infinities and NaNs keep their meaning."""
 
 ESTIMATE_MARGIN = 0.02
 """A crossing whose Hermite estimate is this fraction of a step after the earliest exact one
@@ -431,54 +430,3 @@ def _record_samples(matrix, cell_maps, cell, z, t, until, sample_times, counters
                   s_state[counters[2]])
         counters[2] += 1
         counters[3] += 1
-
-
-@njit(cache=True, nogil=True)
-def exp_matrices(matrix, times):
-    """exp(A t) for each t: scaling and squaring around a Taylor series (no BLAS, so no idle
-    BLAS threads to wake).  Meant for small, well-scaled matrices (see :mod:`.flow`)."""
-    size = matrix.shape[0]
-    out = np.empty((times.shape[0], size, size))
-    scaled = np.empty((size, size))
-    term = np.empty((size, size))
-    product = np.empty((size, size))
-    for m in range(times.shape[0]):
-        norm = 0.0
-        for i in range(size):
-            row = 0.0
-            for j in range(size):
-                row += abs(matrix[i, j] * times[m])
-            norm = max(norm, row)
-        squarings = 0
-        while norm > 0.5:
-            norm *= 0.5
-            squarings += 1
-        factor = times[m] / 2.0**squarings
-        result = out[m]
-        for i in range(size):
-            for j in range(size):
-                scaled[i, j] = matrix[i, j] * factor
-                term[i, j] = 1.0 if i == j else 0.0
-                result[i, j] = term[i, j]
-        for k in range(1, 21):                      # ‖·‖ ≤ 0.5: 0.5²¹/21! < 1e-22
-            for i in range(size):
-                for j in range(size):
-                    acc = 0.0
-                    for l in range(size):
-                        acc += term[i, l] * scaled[l, j]
-                    product[i, j] = acc / k
-            for i in range(size):
-                for j in range(size):
-                    term[i, j] = product[i, j]
-                    result[i, j] += term[i, j]
-        for _ in range(squarings):
-            for i in range(size):
-                for j in range(size):
-                    acc = 0.0
-                    for l in range(size):
-                        acc += result[i, l] * result[l, j]
-                    product[i, j] = acc
-            for i in range(size):
-                for j in range(size):
-                    result[i, j] = product[i, j]
-    return out
