@@ -32,11 +32,13 @@ STEP_ANGLE = 0.7
 MAX_STEP_ANGLE = 1.5
 """Largest ρh, rad, allowed: beyond it a turning point may hide inside a step."""
 
-CELLS = 32
-"""Cells per step: ρδ = 0.022 rad, where a Taylor series of degree 8 or 9 is exact."""
+CELLS = 64
+"""Cells per step: ρδ = 0.011 rad, where a Taylor series of degree 7 is exact (fastest in
+benchmarks: 32 cells need degree 8-9, 128 cells a longer bisection and more cache)."""
 
-TAYLOR_TOLERANCE = 1e-18
-"""The Taylor series is cut where ‖(A h)^k‖/k! (in scaled units) drops below this."""
+TAYLOR_TOLERANCE = 1e-17
+"""The Taylor series is cut where ‖(A δ)^k‖/k! (in scaled units) drops below this: a tenth
+of round-off."""
 
 
 @dataclass(frozen=True)
