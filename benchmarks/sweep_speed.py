@@ -4,8 +4,8 @@
 
 A 1000-point sweep of table1-sluggish (support mass × support damping, 40 × 25) for 2000
 reference periods each, on all cores, into a fresh Zarr store.  In the same run, the
-single-system rate is measured: the compiled loop (``engine.run_flow``) on one core for the
-same system and length.  The sweep's firings per second (firings counted in the store) are
+single-system rate is measured: the compiled loop (``engine.run_flow``) on one core, over 40
+of the sweep's own grid points and the same length.  The sweep's firings per second (firings counted in the store) are
 compared with that rate × the number of workers; the target is ≥ 70 %.  Prints one JSON
 document to stdout, notes to stderr.
 """
@@ -37,8 +37,8 @@ from huygens_sync.sweep.spec import sweep_from_dict
 TARGET = 0.70
 PAUSE = 10.0
 """Seconds of rest after all-core work, before a one-core measurement."""
-FULL = {"masses": 40, "dampings": 25, "periods": 2000, "repeats": 5}
-QUICK = {"masses": 8, "dampings": 5, "periods": 500, "repeats": 3}
+FULL = {"masses": 40, "dampings": 25, "periods": 2000, "repeats": 3, "sample": 40}
+QUICK = {"masses": 8, "dampings": 5, "periods": 500, "repeats": 2, "sample": 10}
 
 
 def note(message: str) -> None:
@@ -54,32 +54,44 @@ def spec_for(size: dict):
                                                               "num": size["dampings"], "scale": "log"}}]})
 
 
-def kernel_rate(periods: float, repeats: int) -> list[float]:
-    """Firings per second of the compiled loop alone, one core, the base system."""
-    system = hs.preset("table1-sluggish")
-    assembled = hs.assemble(system)
-    reference = reference_clock(system.reference_pendulum, system.gravity)
-    flow = make_flow(assembled)
-    z0 = phase_start(assembled, reference)
-    options = dict(min_speed=np.zeros(system.n_clocks), window=1e-12 * reference.period, peak_from=np.inf,
-                   sample_times=np.empty(0), crossings_per_second=4.4 / reference.period)
-    run_flow(flow, z0, 10 * reference.period, **options)              # warm-up
+def kernel_rate(spec, points: int, repeats: int = 1) -> list[float]:
+    """Firings per second of the compiled loop alone, one core, over ``points`` grid points of
+    the sweep spread over the grid (the rate varies across it: a lighter support is a faster
+    mode and so more steps per period).  One rate per repeat."""
+    flat = np.linspace(0, spec.n_points - 1, points).round().astype(int)
+    flows = []
+    for index in flat:
+        system = spec.system_at(np.unravel_index(index, spec.shape))
+        assembled = hs.assemble(system)
+        reference = reference_clock(system.reference_pendulum, system.gravity)
+        flows.append((make_flow(assembled), phase_start(assembled, reference), reference, system.n_clocks))
     rates = []
     with threadpool_limits(limits=1, user_api="blas"):
+        for flow, z0, reference, clocks in flows[:1]:                       # warm-up
+            run_flow(flow, z0, 10 * reference.period, **_options(reference, clocks))
         for _ in range(repeats):
-            started = time.perf_counter()
-            raw = run_flow(flow, z0, periods * reference.period, **options)
-            rates.append(int(raw.crossings.fired.sum()) / (time.perf_counter() - started))
+            firings, seconds = 0, 0.0
+            for flow, z0, reference, clocks in flows:
+                started = time.perf_counter()
+                raw = run_flow(flow, z0, spec.periods * reference.period, **_options(reference, clocks))
+                seconds += time.perf_counter() - started
+                firings += int(raw.crossings.fired.sum())
+            rates.append(firings / seconds)
     return rates
 
 
-def parallel_kernel_rate(periods: float, workers: int) -> float:
-    """Firings per second of ``workers`` copies of the loop running at once on threads (it
+def _options(reference, clocks: int) -> dict:
+    return dict(min_speed=np.zeros(clocks), window=1e-12 * reference.period, peak_from=np.inf,
+                sample_times=np.empty(0), crossings_per_second=4.4 / reference.period)
+
+
+def parallel_kernel_rate(spec, points: int, workers: int) -> float:
+    """Firings per second of ``workers`` copies of that loop running at once on threads (it
     releases the GIL): the machine's real ceiling with every core busy."""
     from concurrent.futures import ThreadPoolExecutor
 
     with ThreadPoolExecutor(workers) as pool:
-        return sum(pool.map(lambda _: kernel_rate(periods, 1)[0], range(workers)))
+        return sum(pool.map(lambda _: kernel_rate(spec, points)[0], range(workers)))
 
 
 def main() -> None:
@@ -89,10 +101,10 @@ def main() -> None:
     args = parser.parse_args()
     size = QUICK if args.quick else FULL
     spec = spec_for(size)
-    note(f"kernel rate, one core, {size['periods']} periods × {size['repeats']}")
-    kernel = kernel_rate(size["periods"], size["repeats"])
+    note(f"kernel rate, one core, {size['sample']} grid points × {size['repeats']}")
+    kernel = kernel_rate(spec, size["sample"], size["repeats"])
     note(f"kernel rate, {args.workers} copies at once")
-    parallel = [parallel_kernel_rate(size["periods"], args.workers) for _ in range(size["repeats"])]
+    parallel = [parallel_kernel_rate(spec, size["sample"], args.workers) for _ in range(size["repeats"])]
     time.sleep(PAUSE)
     with tempfile.TemporaryDirectory() as folder:
         store = Path(folder) / "bench.zarr"
@@ -105,7 +117,7 @@ def main() -> None:
     # few seconds (seen with any CPU-bound load, not only sweeps): wait it out.
     time.sleep(PAUSE)
     note("kernel rate again (the machine may have changed)")
-    kernel += kernel_rate(size["periods"], size["repeats"])
+    kernel += kernel_rate(spec, size["sample"], size["repeats"])
     single = statistics.median(kernel)
     ceiling = statistics.median(parallel)
     sweep_rate = firings / wall
@@ -118,7 +130,7 @@ def main() -> None:
                   "firings": firings, "wall_seconds": wall, "firings_per_second": sweep_rate,
                   "what": "whole run_sweep call: spec grid, analysis of every point, simulation, store writes"},
         "single_system_kernel": {"median": single, "repeats": kernel,
-                                 "what": "engine.run_flow of the base system, one core, firings/s"},
+                                 "what": "engine.run_flow alone over a sample of the sweep's grid points, one core, firings/s"},
         "parallel_kernel": {"median": ceiling, "repeats": parallel,
                             "what": f"{args.workers} copies of run_flow at once on threads, total firings/s"},
         "efficiency": {"measured": efficiency, "threshold": TARGET, "met": efficiency >= TARGET,

@@ -22,7 +22,7 @@ impulse is I in the pendulum's own row (Eq. 5, q of Eqs. 15-16).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -70,6 +70,11 @@ class AssembledSystem:
     reference: Pendulum
     gravity: float
     moving_support: bool
+
+    @cached_property
+    def state_matrix(self) -> np.ndarray:
+        """A of ż = A z, z = (q, q̇), between firings (1/s); computed once, read-only."""
+        return _state_matrix(self)
 
     @property
     def n_clocks(self) -> int:
@@ -172,8 +177,14 @@ def assemble(system: System) -> AssembledSystem:
 
 
 def state_matrix(assembled: AssembledSystem) -> np.ndarray:
-    """The first-order matrix A of ż = A z, z = (q, q̇), between firings (1/s)."""
+    """The first-order matrix A of ż = A z, z = (q, q̇), between firings (1/s); read-only."""
+    return assembled.state_matrix
+
+
+def _state_matrix(assembled: AssembledSystem) -> np.ndarray:
     n = assembled.size
     m_inv_k = np.linalg.solve(assembled.mass, assembled.stiffness)
     m_inv_c = np.linalg.solve(assembled.mass, assembled.damping)
-    return np.block([[np.zeros((n, n)), np.eye(n)], [-m_inv_k, -m_inv_c]])
+    matrix = np.block([[np.zeros((n, n)), np.eye(n)], [-m_inv_k, -m_inv_c]])
+    matrix.flags.writeable = False
+    return matrix

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping, Sequence
+from functools import cached_property
 from dataclasses import dataclass, field, fields
 
 import numpy as np
@@ -329,7 +330,7 @@ class System:
             names.append("y")
         return tuple(names)
 
-    @property
+    @cached_property
     def reference_pendulum(self) -> Pendulum:
         """The average pendulum: each parameter is the clocks' arithmetic mean (Sec. 5.1).
 
