@@ -24,8 +24,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping, Sequence
-from functools import cached_property
 from dataclasses import dataclass, field, fields
+from functools import cached_property
 
 import numpy as np
 
