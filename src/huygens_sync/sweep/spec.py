@@ -33,7 +33,8 @@ from typing import Any
 
 import numpy as np
 
-from ..system.config import _reject_unknown, _require_table, load_system, system_from_dict, system_to_toml
+from ..system.config import (_reject_unknown, _require_table, load_system, read_toml, system_from_dict,
+                             system_to_toml)
 from ..system.params import InvalidSystemError, System, check_number
 from ..system.presets import preset
 
@@ -157,15 +158,7 @@ def load_sweep(path: str | os.PathLike) -> SweepSpec:
     InvalidSystemError
         If the file cannot be read (path ``""``), is not TOML, or breaks a rule.
     """
-    try:
-        with open(path, "rb") as handle:
-            data = tomllib.load(handle)
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as error:
-        why = (f"cannot read {os.fspath(path)}: {error.strerror}" if isinstance(error, OSError) else
-               f"{os.fspath(path)} is not UTF-8 text" if isinstance(error, UnicodeDecodeError) else
-               f"{os.fspath(path)} is not valid TOML: {error}")
-        raise InvalidSystemError("", why) from None
-    return sweep_from_dict(data, Path(path).parent)
+    return sweep_from_dict(read_toml(path), Path(path).parent)
 
 
 def sweep_from_dict(data: dict[str, Any], base_dir: str | os.PathLike = ".") -> SweepSpec:

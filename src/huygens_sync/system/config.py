@@ -55,16 +55,21 @@ def load_system(path: str | os.PathLike) -> System:
         If the file cannot be read, is not TOML, or breaks a rule; the message names the
         field (e.g. ``clock.2.pendulum.mass``) and the rule.
     """
+    return system_from_dict(read_toml(path))
+
+
+def read_toml(path: str | os.PathLike) -> dict[str, Any]:
+    """Parse a TOML file; a file that cannot be read, is not UTF-8 or not TOML raises
+    :class:`InvalidSystemError` with the path ``""`` and the reason."""
     try:
         with open(path, "rb") as handle:
-            data = tomllib.load(handle)
+            return tomllib.load(handle)
     except OSError as error:
         raise InvalidSystemError("", f"cannot read {os.fspath(path)}: {error.strerror}") from None
     except UnicodeDecodeError:
         raise InvalidSystemError("", f"{os.fspath(path)} is not UTF-8 text") from None
     except tomllib.TOMLDecodeError as error:
         raise InvalidSystemError("", f"{os.fspath(path)} is not valid TOML: {error}") from None
-    return system_from_dict(data)
 
 
 def system_from_dict(data: dict[str, Any]) -> System:
