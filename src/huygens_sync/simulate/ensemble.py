@@ -14,7 +14,7 @@ from typing import Callable, Sequence
 
 from threadpoolctl import threadpool_limits
 
-from ..system.params import InitialState, InvalidSystemError, System
+from ..system.params import InitialState, InvalidSystemError, System, check_whole
 from .run import Simulation, simulate
 
 
@@ -47,10 +47,7 @@ def simulate_ensemble(systems: System | Sequence[System], *, periods: float,
     initials = list(initials) if initials is not None else [None] * len(systems)
     if len(initials) != len(systems):
         raise InvalidSystemError("initials", f"needs one entry per system ({len(systems)}), got {len(initials)}")
-    if workers is None:
-        workers = os.cpu_count() or 1
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise InvalidSystemError("workers", f"must be a whole number ≥ 1, got {workers!r}")
+    workers = (os.cpu_count() or 1) if workers is None else check_whole("workers", workers)
 
     def member(index: int) -> Simulation:
         return simulate(systems[index], periods=periods, initial=initials[index], **options)

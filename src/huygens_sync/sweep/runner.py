@@ -29,7 +29,7 @@ from ..analysis.reference import reference_clock
 from ..simulate.run import simulate
 from ..simulate.start import phase_start
 from ..system.assemble import assemble
-from ..system.params import InvalidSystemError
+from ..system.params import InvalidSystemError, check_whole
 from .spec import SweepSpec
 from .store import PHASES, STATES, VERDICTS, empty_results, open_store
 
@@ -81,8 +81,8 @@ def run_sweep(spec: SweepSpec, store_path: str | os.PathLike, *, workers: int | 
         Bad options (path ``workers``, ``batch_size``, ``scheduler``), or a store path that is
         not a sweep store or was made by a different spec (path ``--out``).
     """
-    workers = _whole("workers", workers)
-    batch_size = _whole("batch_size", batch_size)
+    workers = None if workers is None else check_whole("workers", workers)
+    batch_size = None if batch_size is None else check_whole("batch_size", batch_size)
     distributed = _distributed(scheduler) if scheduler is not None else None
     client = cluster = None
     try:
@@ -236,12 +236,6 @@ def _rows(spec: SweepSpec, batch_size: int | None, slots: int) -> int:
         batch_size = min(max(1, MAX_BATCH_RUNS // spec.n_starts),
                          max(1, math.ceil(spec.n_points / (BATCHES_PER_WORKER * slots))))
     return max(1, batch_size // per_row)
-
-
-def _whole(name: str, value: int | None) -> int | None:
-    if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 1):
-        raise InvalidSystemError(name, f"must be a whole number ≥ 1, got {value!r}")
-    return value
 
 
 def _cores() -> int:

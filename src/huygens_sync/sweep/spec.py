@@ -35,7 +35,7 @@ import numpy as np
 
 from ..system.config import (_reject_unknown, _require_table, load_system, read_toml, system_from_dict,
                              system_to_toml)
-from ..system.params import InvalidSystemError, System, check_number
+from ..system.params import InvalidSystemError, System, check_number, check_whole
 from ..system.presets import preset
 
 _TOP_KEYS = ("system", "preset", "description", "periods", "window_fraction", "axis", "starts")
@@ -278,7 +278,7 @@ def _numbers(path: str, raw: Any) -> np.ndarray:
         _reject_unknown(path, raw, _RANGE_KEYS)
         _required(path, raw, ("start", "stop", "num"))
         start, stop = (check_number(f"{path}.{key}", raw[key]) for key in ("start", "stop"))
-        num = _whole(f"{path}.num", raw["num"])
+        num = check_whole(f"{path}.num", raw["num"])
         scale = raw.get("scale", "linear")
         if scale not in ("linear", "log"):
             raise InvalidSystemError(f"{path}.scale", f"must be 'linear' or 'log', got {scale!r}")
@@ -303,7 +303,7 @@ def _starts(raw: Any, base: System) -> tuple[float, ...]:
     _require_table("starts", raw)
     _reject_unknown("starts", raw, ("phases",))
     _required("starts", raw, ("phases",))
-    phases = _whole("starts.phases", raw["phases"])
+    phases = check_whole("starts.phases", raw["phases"])
     if base.n_clocks < 2:
         raise InvalidSystemError("starts.phases", "phase offsets need at least 2 clocks; the base system has 1")
     return tuple(360.0 * k / phases for k in range(phases))
@@ -313,12 +313,6 @@ def _required(path: str, raw: dict, keys) -> None:
     for key in keys:
         if key not in raw:
             raise InvalidSystemError(f"{path}.{key}" if path else key, "missing (required key)")
-
-
-def _whole(path: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise InvalidSystemError(path, f"must be a whole number ≥ 1, got {value!r}")
-    return value
 
 
 def _with_values(base_data: dict, values: dict[str, float]) -> dict:

@@ -71,6 +71,13 @@ def check_number(path: str, value: object, *, minimum: float = -math.inf,
     return value
 
 
+def check_whole(path: str, value: object) -> int:
+    """Return ``value`` if it is a whole number ≥ 1 (not a bool), or raise naming ``path``."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise InvalidSystemError(path, f"must be a whole number ≥ 1, got {value!r}")
+    return value
+
+
 def _check_fields(obj, positive: tuple[str, ...], non_negative: tuple[str, ...]) -> None:
     for name in positive:
         object.__setattr__(obj, name, check_number(name, getattr(obj, name), minimum=0.0, strict=True))
