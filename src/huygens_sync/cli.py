@@ -17,7 +17,7 @@ from .analysis.analyze import analyze
 from .analysis.predict import PredictionThresholds
 from .report.text import format_analysis, format_comparisons, format_simulation
 from .system.config import load_system, system_to_toml
-from .system.params import InvalidSystemError, System
+from .system.params import InvalidSystemError, System, check_number
 from .system.presets import preset, preset_description, preset_names
 
 def _version(value: bool) -> None:
@@ -45,6 +45,14 @@ def _main(version: bool = typer.Option(False, "--version", callback=_version, is
 def _fail(message: str) -> NoReturn:
     typer.echo(f"huygens-sync: error: {message}", err=True)
     raise typer.Exit(EXIT_BAD_INPUT)
+
+
+def _positive_option(name: str, value: float) -> float:
+    """A command-line number that must be finite and positive, or one line and status 2."""
+    try:
+        return check_number(name, value, minimum=0.0, strict=True)
+    except InvalidSystemError as error:
+        _fail(str(error))
 
 
 def _system_from(system_file: Optional[Path], preset_name: Optional[str]) -> tuple[System, str]:
@@ -165,8 +173,7 @@ def reproduce_command(
     from .report.text import format_theory_vs_simulation
     from .report.theory_vs_simulation import theory_vs_simulation
 
-    if not (isinstance(periods, (int, float)) and 0 < periods < float("inf")):
-        _fail(f"--periods: must be a positive number, got {periods}")
+    _positive_option("--periods", periods)
     if report and out.exists() and not out.is_dir():
         _fail(f"--out: {out} exists and is not a directory")
     comparisons = all_comparisons()

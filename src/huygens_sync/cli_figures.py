@@ -11,7 +11,7 @@ from typing import Optional
 
 import typer
 
-from .cli import InvalidSystemError, _fail, _system_from, app
+from .cli import InvalidSystemError, _fail, _positive_option, _system_from, app
 
 FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 
@@ -112,8 +112,8 @@ def animate_command(
     if not out.parent.is_dir():
         _fail(f"--out: directory {out.parent} does not exist")
     for name, value in (("--fps", fps), ("--seconds", seconds), ("--swing-magnification", swing)):
-        if value is not None and not 0 < value < float("inf"):
-            _fail(f"{name}: must be a positive number, got {value}")
+        if value is not None:
+            _positive_option(name, value)
     run = _run_for(system_file, preset_name, input_file, periods, whole_trajectory=True)
     from .plot.animation import animate
 

@@ -9,7 +9,6 @@
 from __future__ import annotations
 
 import json
-import math
 import os
 import time
 from dataclasses import dataclass
@@ -19,7 +18,7 @@ import numpy as np
 
 from ..analysis.reference import ReferenceClock, reference_clock
 from ..system.assemble import AssembledSystem, assemble
-from ..system.params import InitialState, InvalidSystemError, System
+from ..system.params import InitialState, InvalidSystemError, System, check_number
 from .diagnostics import Diagnostics, LockTolerances, diagnose
 from .engine import run_flow
 from .flow import MAX_STEP_ANGLE, STEP_ANGLE, make_flow
@@ -149,15 +148,15 @@ def simulate(system: System, *, periods: float, initial: InitialState | Sequence
     progress : callable, optional
         Called with the fraction done (0-1) as the run proceeds.
     """
-    periods = _positive("periods", periods)
-    window_fraction = _positive("window_fraction", window_fraction)
+    periods = check_number("periods", periods, minimum=0.0, strict=True)
+    window_fraction = check_number("window_fraction", window_fraction, minimum=0.0, strict=True)
     if window_fraction > 1.0:
         raise InvalidSystemError("window_fraction", f"must be at most 1, got {window_fraction!r}")
-    samples_per_period = _non_negative("samples_per_period", samples_per_period)
+    samples_per_period = check_number("samples_per_period", samples_per_period, minimum=0.0)
     if trajectory_periods is not None:
-        trajectory_periods = _non_negative("trajectory_periods", trajectory_periods)
-    coincidence = _non_negative("coincidence", coincidence)
-    step_angle = _positive("step_angle", step_angle)
+        trajectory_periods = check_number("trajectory_periods", trajectory_periods, minimum=0.0)
+    coincidence = check_number("coincidence", coincidence, minimum=0.0)
+    step_angle = check_number("step_angle", step_angle, minimum=0.0, strict=True)
     if step_angle > MAX_STEP_ANGLE:
         raise InvalidSystemError("step_angle", f"must be at most {MAX_STEP_ANGLE} rad, got {step_angle!r}")
     assembled = assemble(system)
@@ -204,22 +203,6 @@ def _initial_state(system, assembled, reference, initial, start_mode, energy) ->
         raise InvalidSystemError("initial", f"must be {2 * assembled.size} finite numbers "
                                             f"(q, q̇ over {', '.join(assembled.coordinates)})")
     return z0
-
-
-def _positive(name: str, value: float) -> float:
-    if not _is_number(value) or value <= 0:
-        raise InvalidSystemError(name, f"must be a positive finite number, got {value!r}")
-    return float(value)
-
-
-def _non_negative(name: str, value: float) -> float:
-    if not _is_number(value) or value < 0:
-        raise InvalidSystemError(name, f"must be a finite number ≥ 0, got {value!r}")
-    return float(value)
-
-
-def _is_number(value) -> bool:
-    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
 
 
 def _keyed(coordinates: tuple[str, ...], z: np.ndarray) -> dict:

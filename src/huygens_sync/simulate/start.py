@@ -19,7 +19,7 @@ import numpy as np
 from ..analysis.modes import undamped_modes
 from ..analysis.reference import ReferenceClock
 from ..system.assemble import AssembledSystem
-from ..system.params import InitialState, InvalidSystemError
+from ..system.params import InitialState, InvalidSystemError, check_number
 
 DEFAULT_PHASE_STEP_DEG = 18.0
 """Default start: clock k is (k − 1)·18° ahead of clock 1 on the reference limit cycle."""
@@ -45,8 +45,7 @@ def mode_start(assembled: AssembledSystem, reference: ReferenceClock, mode: int,
     size = assembled.size
     if isinstance(mode, bool) or not isinstance(mode, (int, np.integer)) or not 1 <= mode <= size:
         raise InvalidSystemError("start_mode", f"must be a mode number from 1 to {size}, got {mode!r}")
-    if not (math.isfinite(energy) and energy > 0.0):
-        raise InvalidSystemError("energy", f"must be a positive number, got {energy!r}")
+    energy = check_number("energy", energy, minimum=0.0, strict=True)
     vector = undamped_modes(assembled).vectors[:, mode - 1]   # x′M_x x = 1, M_x = M/[m(1+α)]
     velocity = reference.v_P * math.sqrt(energy * assembled.n_clocks) * vector
     return np.concatenate([np.zeros(size), velocity])
