@@ -31,7 +31,6 @@ class RawRun:
     sample_times: np.ndarray
     samples: np.ndarray
     final_state: np.ndarray
-    final_side: np.ndarray
 
 
 def initial_sides(flow: Flow, z0: np.ndarray) -> np.ndarray:
@@ -85,4 +84,4 @@ def run_flow(flow: Flow, z0: np.ndarray, t_end: float, *, min_speed: np.ndarray,
             progress(min(clock[0] / t_end, 1.0))
     return RawRun(crossings=CrossingRecord.concatenate(crossings), peaks=PeakRecord.concatenate(peaks),
                   sample_times=sample_times, samples=np.concatenate(samples) if samples else np.empty((0, len(z))),
-                  final_state=z, final_side=side)
+                  final_state=z)

@@ -81,36 +81,37 @@ def make_flow(assembled: AssembledSystem, *, step_angle: float = STEP_ANGLE, cel
     matrix = state_matrix(assembled)
     rho = np.abs(np.linalg.eigvals(matrix)).max()
     cell = step_angle / rho / cells
-    cell_maps = _cell_maps(matrix, cell, cells, rho)
-    return Flow(matrix=matrix, cell=cell, cell_maps=cell_maps,
-                taylor_order=_taylor_order(matrix, cell, rho),
+    scale, scaled = _well_scaled(matrix, rho)
+    return Flow(matrix=matrix, cell=cell, cell_maps=_cell_maps(scaled, scale, cell, cells),
+                taylor_order=_taylor_order(scaled * cell),
                 jumps=np.linalg.solve(assembled.mass, assembled.impulses.T).T.copy(),
                 pendulum_index=np.array(assembled.pendulum_index, dtype=np.int64))
 
 
-def _cell_maps(matrix: np.ndarray, cell: float, cells: int, rho: float) -> np.ndarray:
-    """exp(A j δ), j = 0…J, computed in units where q̇ ~ ρ q (so the matrix is well scaled).
+def _well_scaled(matrix: np.ndarray, rho: float) -> tuple[np.ndarray, np.ndarray]:
+    """The scale S = diag(1, 1/ρ) and S A S⁻¹: A in units where q̇ ~ ρ q, so well scaled."""
+    n = matrix.shape[0] // 2
+    scale = np.concatenate([np.ones(n), np.full(n, 1.0 / rho)])
+    return scale, matrix * scale[:, None] / scale[None, :]
+
+
+def _cell_maps(scaled: np.ndarray, scale: np.ndarray, cell: float, cells: int) -> np.ndarray:
+    """exp(A j δ), j = 0…J, from the well-scaled matrix.
 
     (Compiled, not scipy's expm: on a small machine idle BLAS threads made each 6×6 expm
     take milliseconds.)
     """
     from .expm import exp_matrices   # numba loads here, not when the package is imported
 
-    n = matrix.shape[0] // 2
-    scale = np.concatenate([np.ones(n), np.full(n, 1.0 / rho)])
-    scaled = matrix * scale[:, None] / scale[None, :]
     maps = exp_matrices(scaled, cell * np.arange(cells + 1.0))
     return maps / scale[None, :, None] * scale[None, None, :]
 
 
-def _taylor_order(matrix: np.ndarray, length: float, rho: float) -> int:
-    """Smallest degree whose next terms are below TAYLOR_TOLERANCE, in units where q̇ ~ ρ q."""
-    n = matrix.shape[0] // 2
-    scale = np.concatenate([np.ones(n), np.full(n, 1.0 / rho)])
-    scaled = (matrix * scale[:, None] / scale[None, :]) * length
-    term = np.eye(2 * n)
+def _taylor_order(scaled_cell: np.ndarray) -> int:
+    """Smallest degree whose next terms are below TAYLOR_TOLERANCE, for S A S⁻¹ δ."""
+    term = np.eye(len(scaled_cell))
     for order in range(1, 60):
-        term = scaled @ term / order
+        term = scaled_cell @ term / order
         if order >= 4 and np.sqrt(np.sum(term * term)) < TAYLOR_TOLERANCE:   # Frobenius ≥ 2-norm
             return order
     raise RuntimeError("the Taylor series of exp(A δ) does not converge; the system is too stiff")
