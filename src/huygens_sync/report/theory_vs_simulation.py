@@ -15,8 +15,6 @@ from dataclasses import dataclass
 from ..analysis.analyze import analyze
 from ..simulate.ensemble import simulate_ensemble
 from ..simulate.start import phase_start
-from ..system.assemble import assemble
-from ..analysis.reference import reference_clock
 from ..system.presets import preset
 
 CASES = ("sliding-pivot", "table1-identical", "table1-sluggish", "table2-identical",
@@ -74,19 +72,19 @@ def theory_vs_simulation(*, periods: float = PERIODS, workers: int | None = None
                          cases: tuple[str, ...] = CASES) -> list[TheoryVsSimulation]:
     """Analyze and simulate every case from every start (one start for a single clock)."""
     jobs = []
+    analyses = {}
     for name in cases:
-        system = preset(name)
-        assembled = assemble(system)
-        reference = reference_clock(system.reference_pendulum, system.gravity)
-        starts = STARTS if system.n_clocks == 2 else {"limit cycle": None}
+        analysis = analyses[name] = analyze(preset(name))
+        starts = STARTS if analysis.system.n_clocks == 2 else {"limit cycle": None}
         for start, phase in starts.items():
-            z0 = phase_start(assembled, reference, [0.0, phase] if phase is not None else [0.0])
-            jobs.append((name, system, start, z0))
+            z0 = phase_start(analysis.assembled, analysis.reference,
+                             [0.0, phase] if phase is not None else [0.0])
+            jobs.append((name, analysis.system, start, z0))
     runs = simulate_ensemble([j[1] for j in jobs], initials=[j[3] for j in jobs], periods=periods,
                              workers=workers, trajectory_periods=0)
     rows = []
     for (name, system, start, _), run in zip(jobs, runs):
-        analysis = analyze(system)
+        analysis = analyses[name]
         prediction = analysis.prediction
         mode = prediction.mode
         speeds = analysis.constrained[mode - 1].pendulum_speeds(analysis.assembled) if mode else None
