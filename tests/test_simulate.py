@@ -760,6 +760,19 @@ def test_every_turning_point_in_the_window_is_recorded():
     np.testing.assert_allclose(run.peaks.time, expected, rtol=0, atol=1e-9)
 
 
+def test_without_turning_points_the_run_is_the_same_and_only_amplitudes_are_missing():
+    system = hs.preset("table1-sluggish")
+    full = hs.simulate(system, periods=200, trajectory_periods=0)
+    lean = hs.simulate(system, periods=200, trajectory_periods=0, turning_points=False)
+    assert len(full.peaks) > 0 and len(lean.peaks) == 0
+    for name in ("time", "clock", "direction", "speed_before", "speed_after", "fired"):
+        np.testing.assert_array_equal(getattr(lean.crossings, name), getattr(full.crossings, name))
+    for a, b in zip(lean.diagnostics.clocks, full.diagnostics.clocks):
+        assert math.isnan(a.amplitude_ratio) and math.isfinite(b.amplitude_ratio)
+        assert a.to_dict() | {"amplitude_ratio": None} == b.to_dict() | {"amplitude_ratio": None}
+    assert lean.diagnostics.sync == full.diagnostics.sync
+
+
 # (7) Ensembles -------------------------------------------------------------------------------
 
 def _same_run(a: hs.Simulation, b: hs.Simulation) -> None:

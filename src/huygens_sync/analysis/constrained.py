@@ -53,7 +53,7 @@ class ConstrainedMotion:
 def constrained_motion(assembled: AssembledSystem, direction: np.ndarray) -> ConstrainedMotion:
     """Constrain ``assembled`` to move along ``direction`` and solve its limit cycle."""
     d = np.asarray(direction, dtype=float)
-    if d.shape != (assembled.size,) or not np.all(np.isfinite(d)) or not d.any():
+    if d.shape != (assembled.size,) or not np.isfinite(d).all() or not d.any():
         raise ValueError(f"direction must be {assembled.size} finite numbers, not all zero")
     mass, damping, stiffness, impulses = assembled.dimensionless()
     sin_gamma_ref = assembled.reference.decay_rate / assembled.reference.natural_frequency(assembled.gravity)

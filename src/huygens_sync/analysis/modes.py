@@ -65,7 +65,7 @@ def undamped_modes(assembled: AssembledSystem) -> UndampedModes:
     mass, _, stiffness, _ = assembled.dimensionless()
     eigenvalues, vectors = scipy.linalg.eigh(stiffness, mass)
     vectors = _canonical_degenerate(eigenvalues, vectors, mass)
-    vectors = np.column_stack([_sign_first_positive(v) for v in vectors.T])
+    vectors = _first_positive(vectors)
     pendulums = vectors[list(assembled.pendulum_index), :]
     pendulum_energy = np.einsum("ik,ij,jk->k", vectors, assembled.pendulum_stiffness, vectors)
     total_energy = np.einsum("ik,ij,jk->k", vectors, assembled.stiffness, vectors)
@@ -81,22 +81,25 @@ def undamped_modes(assembled: AssembledSystem) -> UndampedModes:
     )
 
 
-def pendulum_phase(components: np.ndarray) -> str:
+def pendulum_phase(components) -> str:
     """``same``, ``opposite``, ``mixed`` or ``single`` for a mode's pendulum components."""
-    if len(components) == 1:
+    values = [float(c) for c in components]      # a handful: plain floats are quickest
+    if len(values) == 1:
         return "single"
-    scale = np.abs(components).max()
-    signs = np.sign(np.where(np.abs(components) > ZERO_COMPONENT * scale, components, 0.0))
-    if np.all(signs == signs[0]) and signs[0] != 0:
+    threshold = ZERO_COMPONENT * max(abs(v) for v in values)
+    signs = {(v > threshold) - (v < -threshold) for v in values}
+    if signs == {1} or signs == {-1}:
         return "same"
-    if len(components) == 2 and signs[0] * signs[1] < 0:
+    if len(values) == 2 and signs == {1, -1}:
         return "opposite"
     return "mixed"
 
 
-def _sign_first_positive(vector: np.ndarray) -> np.ndarray:
-    significant = np.flatnonzero(np.abs(vector) > ZERO_COMPONENT * np.abs(vector).max())
-    return -vector if vector[significant[0]] < 0 else vector
+def _first_positive(vectors: np.ndarray) -> np.ndarray:
+    """Each column signed so that its first significant component is positive."""
+    magnitude = np.abs(vectors)
+    first = np.argmax(magnitude > ZERO_COMPONENT * magnitude.max(axis=0), axis=0)
+    return vectors * np.where(vectors[first, np.arange(vectors.shape[1])] < 0, -1.0, 1.0)
 
 
 def _canonical_degenerate(eigenvalues: np.ndarray, vectors: np.ndarray, mass: np.ndarray) -> np.ndarray:

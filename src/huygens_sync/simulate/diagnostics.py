@@ -144,11 +144,11 @@ def wrap_degrees(values) -> np.ndarray:
 
 
 def _phase_of(crossings: CrossingRecord) -> tuple[np.ndarray, np.ndarray]:
-    order = np.argsort(crossings.time, kind="stable")
-    times = np.asarray(crossings.time, dtype=float)[order]
+    """One clock's crossing times (in time order, as every record is) and phases there."""
+    times = np.asarray(crossings.time, dtype=float)
     if len(times) == 0:
         return times, np.empty(0)
-    start = 0.0 if crossings.direction[order[0]] > 0 else math.pi
+    start = 0.0 if crossings.direction[0] > 0 else math.pi
     return times, start + math.pi * np.arange(len(times))
 
 
@@ -183,7 +183,7 @@ def _phase_difference(own: CrossingRecord, reference: CrossingRecord) -> tuple[n
 
 
 def _mean_or_nan(values: np.ndarray) -> float:
-    return float(np.mean(values)) if len(values) else math.nan
+    return float(values.sum()) / len(values) if len(values) else math.nan
 
 
 def _clock(own: CrossingRecord, peaks: PeakRecord, k: int, coordinate: str, t_start: float,

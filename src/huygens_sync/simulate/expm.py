@@ -1,7 +1,7 @@
-"""exp(A t) for small matrices, compiled: scaling and squaring around a Taylor series.
+"""exp(A t) for small matrices, compiled: the cell maps and the Taylor degree of :mod:`.flow`.
 
-Used for the cell maps of :mod:`.flow`.  It calls no BLAS, so no idle BLAS threads have to
-wake (on a small machine they made each 6×6 scipy expm take milliseconds).
+It calls no BLAS, so no idle BLAS threads have to wake (on a small machine they made each
+6×6 scipy expm take milliseconds), and a sweep sets up thousands of flows.
 """
 
 from __future__ import annotations
@@ -11,51 +11,74 @@ from numba import njit
 
 
 @njit(cache=True, nogil=True)
-def exp_matrices(matrix, times):
-    """exp(A t) for each t: scaling and squaring around a Taylor series (no BLAS, so no idle
-    BLAS threads to wake).  Meant for small, well-scaled matrices (see :mod:`.flow`)."""
+def _product(left, right, out):
+    size = left.shape[0]
+    for i in range(size):
+        for j in range(size):
+            acc = 0.0
+            for k in range(size):
+                acc += left[i, k] * right[k, j]
+            out[i, j] = acc
+
+
+@njit(cache=True, nogil=True)
+def exp_matrix(matrix, t, out):
+    """out = exp(A t): scaling and squaring around a Taylor series.  Meant for small,
+    well-scaled matrices (see :mod:`.flow`)."""
     size = matrix.shape[0]
-    out = np.empty((times.shape[0], size, size))
-    scaled = np.empty((size, size))
-    term = np.empty((size, size))
+    norm = 0.0
+    for i in range(size):
+        row = 0.0
+        for j in range(size):
+            row += abs(matrix[i, j] * t)
+        norm = max(norm, row)
+    squarings = 0
+    while norm > 0.5:
+        norm *= 0.5
+        squarings += 1
+    factor = t / 2.0**squarings
+    scaled = matrix * factor
+    term = np.eye(size)
     product = np.empty((size, size))
-    for m in range(times.shape[0]):
-        norm = 0.0
-        for i in range(size):
-            row = 0.0
-            for j in range(size):
-                row += abs(matrix[i, j] * times[m])
-            norm = max(norm, row)
-        squarings = 0
-        while norm > 0.5:
-            norm *= 0.5
-            squarings += 1
-        factor = times[m] / 2.0**squarings
-        result = out[m]
-        for i in range(size):
-            for j in range(size):
-                scaled[i, j] = matrix[i, j] * factor
-                term[i, j] = 1.0 if i == j else 0.0
-                result[i, j] = term[i, j]
-        for k in range(1, 21):                      # ‖·‖ ≤ 0.5: 0.5²¹/21! < 1e-22
-            for i in range(size):
-                for j in range(size):
-                    acc = 0.0
-                    for l in range(size):
-                        acc += term[i, l] * scaled[l, j]
-                    product[i, j] = acc / k
-            for i in range(size):
-                for j in range(size):
-                    term[i, j] = product[i, j]
-                    result[i, j] += term[i, j]
-        for _ in range(squarings):
-            for i in range(size):
-                for j in range(size):
-                    acc = 0.0
-                    for l in range(size):
-                        acc += result[i, l] * result[l, j]
-                    product[i, j] = acc
-            for i in range(size):
-                for j in range(size):
-                    result[i, j] = product[i, j]
-    return out
+    out[:, :] = term
+    for k in range(1, 21):                      # ‖·‖ ≤ 0.5: 0.5²¹/21! < 1e-22
+        _product(term, scaled, product)
+        term[:, :] = product / k
+        out += term
+    for _ in range(squarings):
+        _product(out, out, product)
+        out[:, :] = product
+
+
+@njit(cache=True, nogil=True)
+def cell_maps(matrix, cell, cells):
+    """Φ_j = exp(A j δ) for j = 0…J (J = ``cells``), shape (J + 1, 2n, 2n).
+
+    Φ_1 and Φ_J are exponentials of their own; Φ_j = Φ_{j−1} Φ_1 in between (a product adds
+    about one round-off per cell, so the interior maps are good to ~J ε, which only places
+    points inside a step; Φ_J, which marches the run, is exact to round-off)."""
+    size = matrix.shape[0]
+    maps = np.empty((cells + 1, size, size))
+    maps[0] = np.eye(size)
+    exp_matrix(matrix, cell, maps[1])
+    for j in range(2, cells):
+        _product(maps[j - 1], maps[1], maps[j])
+    if cells > 1:
+        exp_matrix(matrix, cell * cells, maps[cells])
+    return maps
+
+
+@njit(cache=True, nogil=True)
+def taylor_degree(matrix, cell, tolerance):
+    """Smallest degree k ≥ 4 with ‖(A δ)^k‖_F / k! < ``tolerance`` (Frobenius ≥ 2-norm),
+    or −1 if none up to 59: the series of exp(A δ) does not converge fast enough."""
+    size = matrix.shape[0]
+    scaled = matrix * cell
+    term = np.eye(size)
+    product = np.empty((size, size))
+    for order in range(1, 60):
+        _product(scaled, term, product)
+        term[:, :] = product / order
+        if order >= 4 and np.sqrt(np.sum(term * term)) < tolerance:
+            return order
+    return -1

@@ -4,7 +4,7 @@ Between escapement firings the clock system is linear (Eq. 4 without the impulse
 motion over a time s is ``z(s) = exp(A s) z(0)`` exactly.  The simulator uses the exponential
 in two forms, both exact to round-off:
 
-* precomputed maps ``Φ_j = exp(A j δ)`` (scaling and squaring of a Taylor series) for the J + 1
+* precomputed maps ``Φ_j = exp(A j δ)`` (compiled, :mod:`.expm`) for the J + 1
   points j = 0…J of a step h = J δ: ``Φ_J`` marches from step to step, and the others give
   exact values inside a step, so a sign change is narrowed to one *cell* of length δ by
   bisection;
@@ -83,7 +83,7 @@ def make_flow(assembled: AssembledSystem, *, step_angle: float = STEP_ANGLE, cel
     cell = step_angle / rho / cells
     scale, scaled = _well_scaled(matrix, rho)
     return Flow(matrix=matrix, cell=cell, cell_maps=_cell_maps(scaled, scale, cell, cells),
-                taylor_order=_taylor_order(scaled * cell),
+                taylor_order=_taylor_order(scaled, cell),
                 jumps=np.linalg.solve(assembled.mass, assembled.impulses.T).T.copy(),
                 pendulum_index=np.array(assembled.pendulum_index, dtype=np.int64))
 
@@ -96,22 +96,17 @@ def _well_scaled(matrix: np.ndarray, rho: float) -> tuple[np.ndarray, np.ndarray
 
 
 def _cell_maps(scaled: np.ndarray, scale: np.ndarray, cell: float, cells: int) -> np.ndarray:
-    """exp(A j δ), j = 0…J, from the well-scaled matrix.
+    """exp(A j δ), j = 0…J, from the well-scaled matrix S A S⁻¹ (exp(A t) = S⁻¹ exp(S A S⁻¹ t) S)."""
+    from .expm import cell_maps   # numba loads here, not when the package is imported
 
-    (Compiled, not scipy's expm: on a small machine idle BLAS threads made each 6×6 expm
-    take milliseconds.)
-    """
-    from .expm import exp_matrices   # numba loads here, not when the package is imported
-
-    maps = exp_matrices(scaled, cell * np.arange(cells + 1.0))
-    return maps / scale[None, :, None] * scale[None, None, :]
+    return cell_maps(scaled, cell, cells) / scale[None, :, None] * scale[None, None, :]
 
 
-def _taylor_order(scaled_cell: np.ndarray) -> int:
+def _taylor_order(scaled: np.ndarray, cell: float) -> int:
     """Smallest degree whose next terms are below TAYLOR_TOLERANCE, for S A S⁻¹ δ."""
-    term = np.eye(len(scaled_cell))
-    for order in range(1, 60):
-        term = scaled_cell @ term / order
-        if order >= 4 and np.sqrt(np.sum(term * term)) < TAYLOR_TOLERANCE:   # Frobenius ≥ 2-norm
-            return order
-    raise RuntimeError("the Taylor series of exp(A δ) does not converge; the system is too stiff")
+    from .expm import taylor_degree
+
+    order = taylor_degree(scaled, cell, TAYLOR_TOLERANCE)
+    if order < 0:
+        raise RuntimeError("the Taylor series of exp(A δ) does not converge; the system is too stiff")
+    return order

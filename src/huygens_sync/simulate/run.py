@@ -115,7 +115,7 @@ def simulate(system: System, *, periods: float, initial: InitialState | Sequence
              window_fraction: float = 0.1, tolerances: LockTolerances = LockTolerances(),
              samples_per_period: float = 20.0, trajectory_periods: float | None = None,
              coincidence: float = COINCIDENCE, step_angle: float = STEP_ANGLE,
-             progress: Callable[[float], None] | None = None) -> Simulation:
+             turning_points: bool = True, progress: Callable[[float], None] | None = None) -> Simulation:
     """Simulate ``system`` exactly for ``periods`` reference periods.
 
     Between firings the motion is the closed-form linear flow; each zero crossing of a
@@ -145,6 +145,9 @@ def simulate(system: System, *, periods: float, initial: InitialState | Sequence
         Crossings within this many periods of each other fire together.
     step_angle : float
         ρh, rad: the marching step as an angle of the fastest mode.
+    turning_points : bool
+        Record the turning points in the diagnostic window (default True).  False leaves
+        ``peaks`` empty and the amplitude ratios NaN, and the run about 5 % faster.
     progress : callable, optional
         Called with the fraction done (0-1) as the run proceeds.
     """
@@ -174,7 +177,8 @@ def simulate(system: System, *, periods: float, initial: InitialState | Sequence
     started = time.perf_counter()
     raw = run_flow(flow, z0, t_end,
                    min_speed=np.array([c.escapement.min_speed for c in system.clocks]),
-                   window=coincidence * reference.period, peak_from=window_start,
+                   window=coincidence * reference.period,
+                   peak_from=window_start if turning_points else np.inf,
                    sample_times=sample_times,
                    crossings_per_second=2.2 * system.n_clocks / reference.period, progress=progress)
     elapsed = time.perf_counter() - started

@@ -158,7 +158,8 @@ def _point(spec: SweepSpec, index: tuple[int, ...], out: dict, local: tuple[int,
         initial = None if phase is None else phase_start(
             assembled, reference, [0.0, phase] + [0.0] * (system.n_clocks - 2))
         run = simulate(system, periods=spec.periods, initial=initial,
-                       window_fraction=spec.window_fraction, trajectory_periods=0)
+                       window_fraction=spec.window_fraction, trajectory_periods=0,
+                       turning_points=False)
         sync, at = run.diagnostics.sync, (*local, s)
         out["state"][at] = STATES.index(sync.state)
         out["locked"][at] = sync.locked

@@ -89,13 +89,20 @@ class AssembledSystem:
 
         In these units, with time in 1/ω_n pend, the motion is
         ``M_x ẍ + 2 sin γ_pend C_x ẋ + K_x x = 0`` and a firing changes ``ẋ`` by
-        ``M_x⁻¹ q_x Δv``.
+        ``M_x⁻¹ q_x Δv``.  Computed once; the arrays are read-only.
         """
+        return self._dimensionless
+
+    @cached_property
+    def _dimensionless(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         p = self.reference
-        return (self.mass / (p.mass * (1.0 + p.alpha)),
-                self.damping / (p.c_pivot + p.c_air),
-                self.stiffness / (p.mass * self.gravity / p.length),
-                self.impulses / p.impulse)
+        matrices = (self.mass / (p.mass * (1.0 + p.alpha)),
+                    self.damping / (p.c_pivot + p.c_air),
+                    self.stiffness / (p.mass * self.gravity / p.length),
+                    self.impulses / p.impulse)
+        for matrix in matrices:
+            matrix.flags.writeable = False
+        return matrices
 
 
 def coordinate_names(system: System) -> tuple[str, ...]:
