@@ -5,9 +5,9 @@
 A 1000-point sweep of table1-sluggish (support mass × support damping, 40 × 25) for 2000
 reference periods each, on all cores, into a fresh Zarr store.  In the same run, the
 single-system rate is measured: the compiled loop (``engine.run_flow``) on one core, over 40
-of the sweep's own grid points and the same length.  The sweep's firings per second (firings counted in the store) are
-compared with that rate × the number of workers; the target is ≥ 70 %.  Prints one JSON
-document to stdout, notes to stderr.
+of the sweep's own grid points and the same length.  The sweep runs three times (median wall
+time); its firings per second (firings counted in the store) are compared with that rate × the
+number of workers; the target is ≥ 70 %.  Prints one JSON document to stdout, notes to stderr.
 """
 
 from __future__ import annotations
@@ -105,19 +105,22 @@ def main() -> None:
     kernel = kernel_rate(spec, size["sample"], size["repeats"])
     note(f"kernel rate, {args.workers} copies at once")
     parallel = [parallel_kernel_rate(spec, size["sample"], args.workers) for _ in range(size["repeats"])]
-    time.sleep(PAUSE)
-    with tempfile.TemporaryDirectory() as folder:
-        store = Path(folder) / "bench.zarr"
-        note(f"sweep of {spec.n_points} points on {args.workers} workers")
-        started = time.perf_counter()
-        run_sweep(spec, store, workers=args.workers)
-        wall = time.perf_counter() - started
-        firings = int(xr.open_zarr(store, chunks=None)["firings"].values.sum())
+    walls, firings = [], 0
+    for repeat in range(size["repeats"]):
+        time.sleep(PAUSE)
+        with tempfile.TemporaryDirectory() as folder:
+            store = Path(folder) / "bench.zarr"
+            note(f"sweep of {spec.n_points} points on {args.workers} workers ({repeat + 1}/{size['repeats']})")
+            started = time.perf_counter()
+            run_sweep(spec, store, workers=args.workers)
+            walls.append(time.perf_counter() - started)
+            firings = int(xr.open_zarr(store, chunks=None)["firings"].values.sum())
     # Right after both cores were busy this machine runs one loop at about half speed for a
     # few seconds (seen with any CPU-bound load, not only sweeps): wait it out.
     time.sleep(PAUSE)
     note("kernel rate again (the machine may have changed)")
     kernel += kernel_rate(spec, size["sample"], size["repeats"])
+    wall = statistics.median(walls)
     single = statistics.median(kernel)
     ceiling = statistics.median(parallel)
     sweep_rate = firings / wall
@@ -127,7 +130,8 @@ def main() -> None:
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "machine": {"cpu_count": os.cpu_count(), "load_average_end": list(os.getloadavg())},
         "sweep": {"points": spec.n_points, "periods_per_point": size["periods"], "workers": args.workers,
-                  "firings": firings, "wall_seconds": wall, "firings_per_second": sweep_rate,
+                  "firings": firings, "wall_seconds": wall, "wall_seconds_repeats": walls,
+                  "firings_per_second": sweep_rate,
                   "what": "whole run_sweep call: spec grid, analysis of every point, simulation, store writes"},
         "single_system_kernel": {"median": single, "repeats": kernel,
                                  "what": "engine.run_flow alone over a sample of the sweep's grid points, one core, firings/s"},

@@ -53,7 +53,7 @@ def damped_modes(assembled: AssembledSystem, modes: UndampedModes) -> DampedMode
     keep = eigenvalues.imag >= -1e-12 * scale          # one of each complex pair, all real ones
     eigenvalues, shapes = eigenvalues[keep], eigenvectors[: assembled.size, keep]
     mass = assembled.dimensionless()[0]
-    norms = np.sqrt(np.einsum("ij,ik,kj->j", shapes.conj(), mass, shapes).real)
+    norms = np.sqrt(np.sum(shapes.conj() * (mass @ shapes), axis=0).real)
     overlap = np.abs(modes.vectors.T @ mass @ shapes) / norms   # (mode, eigenvalue) in [0, 1]
     real = np.abs(eigenvalues.imag) <= 1e-12 * scale
     rows, cols = scipy.optimize.linear_sum_assignment(-overlap)

@@ -67,8 +67,8 @@ def undamped_modes(assembled: AssembledSystem) -> UndampedModes:
     vectors = _canonical_degenerate(eigenvalues, vectors, mass)
     vectors = _first_positive(vectors)
     pendulums = vectors[list(assembled.pendulum_index), :]
-    pendulum_energy = np.einsum("ik,ij,jk->k", vectors, assembled.pendulum_stiffness, vectors)
-    total_energy = np.einsum("ik,ij,jk->k", vectors, assembled.stiffness, vectors)
+    pendulum_energy = np.sum(vectors * (assembled.pendulum_stiffness @ vectors), axis=0)
+    total_energy = np.sum(vectors * (assembled.stiffness @ vectors), axis=0)
     share = np.divide(pendulum_energy, total_energy, out=np.zeros_like(total_energy),
                       where=total_energy > 0)   # a free support's rigid-body mode has none
     clocklike_set = set(np.argsort(-share, kind="stable")[: assembled.n_clocks])

@@ -29,7 +29,7 @@ from ..analysis.reference import reference_clock
 from ..simulate.run import simulate
 from ..simulate.start import phase_start
 from ..system.assemble import assemble
-from ..system.params import InvalidSystemError, check_whole
+from ..system.params import InvalidSystemError, System, check_whole
 from .spec import SweepSpec
 from .store import PHASES, STATES, VERDICTS, empty_results, open_store
 
@@ -93,9 +93,12 @@ def run_sweep(spec: SweepSpec, store_path: str | os.PathLike, *, workers: int | 
         per_row = math.prod(spec.shape[1:])
         pending = store.pending()
         count = [spec.n_points - per_row * sum(stop - first for first, stop in pending)]
+        opened = []
 
         def finished(batch: tuple[int, int], results: dict[str, np.ndarray]) -> None:
             store.write(*batch, results)
+            if not opened:      # now, while the workers are busy, rather than at the end
+                opened.append(_open_dataset(store.path))
             count[0] += per_row * (batch[1] - batch[0])
             if progress is not None:
                 progress(count[0], spec.n_points)
@@ -118,9 +121,14 @@ def run_sweep(spec: SweepSpec, store_path: str | os.PathLike, *, workers: int | 
             client.close()
         if cluster is not None:
             cluster.close()
+    return opened[0] if opened else _open_dataset(store.path)
+
+
+def _open_dataset(path):
+    """The store as a Dataset of lazily loaded arrays: what is read is what is on disk then."""
     import xarray as xr
 
-    return xr.open_zarr(store.path, chunks=None)
+    return xr.open_zarr(path, chunks=None)
 
 
 def run_batch(spec: SweepSpec, first: int, stop: int) -> dict[str, np.ndarray]:
@@ -134,24 +142,31 @@ def run_batch(spec: SweepSpec, first: int, stop: int) -> dict[str, np.ndarray]:
         theory's fill values (code −1, mode 0, NaN); it is still simulated.
     """
     out = empty_results(spec, stop - first)
+    points = list(np.ndindex(out["verdict"].shape))
     with threadpool_limits(limits=1, user_api="blas"):
-        for local in np.ndindex(out["verdict"].shape):
-            _point(spec, (first + local[0], *local[1:]), out, local)
+        # All analyses first, then all runs: each loop stays warm in the caches (the
+        # analysis is many small numpy calls, cold after a run's record buffers went by).
+        systems = [spec.system_at((first + local[0], *local[1:])) for local in points]
+        for system, local in zip(systems, points):
+            _predict(system, out, local)
+        for system, local in zip(systems, points):
+            _simulate(spec, system, out, local)
     return out
 
 
-def _point(spec: SweepSpec, index: tuple[int, ...], out: dict, local: tuple[int, ...]) -> None:
-    system = spec.system_at(index)
+def _predict(system: System, out: dict, local: tuple[int, ...]) -> None:
     try:
         prediction = analyze(system).prediction
     except InvalidSystemError:
-        prediction = None
-    if prediction is not None:
-        out["verdict"][local] = VERDICTS.index(prediction.verdict)
-        out["predicted_phase"][local] = PHASES.index(prediction.pendulum_phase)
-        out["predicted_mode"][local] = prediction.mode
-        out["decay_rate_ratio"][local] = _nan(prediction.decay_rate_ratio)
-        out["speed_ratio"][local] = _nan(prediction.speed_ratio)
+        return
+    out["verdict"][local] = VERDICTS.index(prediction.verdict)
+    out["predicted_phase"][local] = PHASES.index(prediction.pendulum_phase)
+    out["predicted_mode"][local] = prediction.mode
+    out["decay_rate_ratio"][local] = _nan(prediction.decay_rate_ratio)
+    out["speed_ratio"][local] = _nan(prediction.speed_ratio)
+
+
+def _simulate(spec: SweepSpec, system: System, out: dict, local: tuple[int, ...]) -> None:
     assembled = assemble(system)
     reference = reference_clock(system.reference_pendulum, system.gravity)
     for s, phase in enumerate(spec.starts if spec.starts is not None else [None]):

@@ -121,14 +121,20 @@ def decode(dataset, name: str) -> np.ndarray:
     return names
 
 
-def _zarr():
+def _require_zarr() -> None:
+    """A clear error, before any work, if zarr ≥ 3 is missing (checked without importing it)."""
+    from importlib.metadata import PackageNotFoundError, version
+
     try:
-        import zarr
-    except ImportError:
-        zarr = None
-    if zarr is None or int(zarr.__version__.split(".")[0]) < 3:
+        major = int(version("zarr").split(".")[0])
+    except (PackageNotFoundError, ValueError):
+        major = 0
+    if major < 3:
         raise InvalidSystemError("--out", "a sweep store needs zarr ≥ 3 (pip install 'zarr>=3')")
-    return zarr
+
+
+def _batches(total_rows: int, rows: int) -> list[tuple[int, int]]:
+    return [(first, min(first + rows, total_rows)) for first in range(0, total_rows, rows)]
 
 
 @dataclass(frozen=True)
@@ -148,8 +154,7 @@ class SweepStore:
     @property
     def batches(self) -> list[tuple[int, int]]:
         """(first, stop) rows of the first axis of each batch, in order."""
-        total = self.arrays["done"].shape[0]
-        return [(first, min(first + self.rows, total)) for first in range(0, total, self.rows)]
+        return _batches(self.arrays["done"].shape[0], self.rows)
 
     def pending(self) -> list[tuple[int, int]]:
         """The batches not all done; a chunk that cannot be read (cut short or corrupted by a
@@ -173,8 +178,33 @@ class SweepStore:
         self.arrays["done"][first:stop] = True
 
 
-def open_store(path: str | os.PathLike, spec: SweepSpec, *, rows: int, overwrite: bool = False) -> SweepStore:
-    """Open the store at ``path`` for ``spec``, creating it if absent.
+class NewStore:
+    """A store not written yet: every batch is pending, and the store is created (atomically,
+    replacing an old one being overwritten) at the first write.  So a sweep's workers can
+    start before this process has imported zarr and laid out the arrays."""
+
+    def __init__(self, path: Path, spec: SweepSpec, rows: int):
+        self.path, self.spec, self.rows = path, spec, rows
+        self._store: SweepStore | None = None
+
+    def pending(self) -> list[tuple[int, int]]:
+        return _batches(self.spec.shape[0], self.rows)
+
+    def write(self, first: int, stop: int, results: dict[str, np.ndarray]) -> None:
+        if self._store is None:
+            import zarr
+
+            try:
+                _create(zarr, self.path, self.spec, self.rows)
+            except OSError as error:
+                raise InvalidSystemError("--out", f"cannot write {self.path}: {error.strerror or error}") from None
+            self._store = SweepStore.open(zarr, self.path)
+        self._store.write(first, stop, results)
+
+
+def open_store(path: str | os.PathLike, spec: SweepSpec, *, rows: int,
+               overwrite: bool = False) -> SweepStore | NewStore:
+    """Open the store at ``path`` for ``spec``, or plan a new one.
 
     Parameters
     ----------
@@ -184,14 +214,23 @@ def open_store(path: str | os.PathLike, spec: SweepSpec, *, rows: int, overwrite
         Replace a store made by a different spec (default False: refuse).  A path that is not
         a sweep store is never replaced.
 
+    Returns
+    -------
+    SweepStore or NewStore
+        The existing store of ``spec``, or a :class:`NewStore` (also for an empty directory
+        and, with ``overwrite``, a store of another spec), written at its first write.
+
     Raises
     ------
     InvalidSystemError
-        With path ``--out``: the path is not a sweep store, or was made by another spec.
+        With path ``--out``: the path is not a sweep store, or was made by another spec, or
+        its directory does not exist.
     """
-    zarr = _zarr()
+    _require_zarr()
     path = Path(path)
     if path.exists() and not (path.is_dir() and not any(path.iterdir())):
+        import zarr
+
         group = _existing_group(zarr, path)
         if group is None:
             raise InvalidSystemError("--out", f"{path} exists and is not a huygens-sync sweep store; "
@@ -203,11 +242,7 @@ def open_store(path: str | os.PathLike, spec: SweepSpec, *, rows: int, overwrite
                                               f"to replace it, or choose another path")
     if not path.parent.is_dir():
         raise InvalidSystemError("--out", f"directory {path.parent} does not exist")
-    try:
-        _create(zarr, path, spec, rows)
-    except OSError as error:
-        raise InvalidSystemError("--out", f"cannot write {path}: {error.strerror or error}") from None
-    return SweepStore.open(zarr, path)
+    return NewStore(path, spec, rows)
 
 
 def _existing_group(zarr, path: Path):

@@ -190,8 +190,8 @@ def state_matrix(assembled: AssembledSystem) -> np.ndarray:
 
 def _state_matrix(assembled: AssembledSystem) -> np.ndarray:
     n = assembled.size
-    m_inv_k = np.linalg.solve(assembled.mass, assembled.stiffness)
-    m_inv_c = np.linalg.solve(assembled.mass, assembled.damping)
-    matrix = np.block([[np.zeros((n, n)), np.eye(n)], [-m_inv_k, -m_inv_c]])
+    matrix = np.zeros((2 * n, 2 * n))
+    matrix[:n, n:] = np.eye(n)
+    matrix[n:] = -np.linalg.solve(assembled.mass, np.hstack([assembled.stiffness, assembled.damping]))
     matrix.flags.writeable = False
     return matrix
