@@ -35,9 +35,10 @@ from .store import PHASES, STATES, VERDICTS, empty_results, open_store
 
 BATCHES_PER_WORKER = 4
 """By default each worker gets about this many batches (for balance and resumability) …"""
-MAX_BATCH_RUNS = 64
-"""… but a batch has at most this many simulated runs (points × starts), unless one row of
-the first axis alone has more."""
+MAX_BATCH_RUNS = 128
+"""… but a batch has at most this many simulated runs (points × starts; of 2000 periods,
+about a second), unless one row of the first axis alone has more.  Each batch costs this
+process one write of every store variable (~20 ms of CPU taken from the workers)."""
 
 
 def run_sweep(spec: SweepSpec, store_path: str | os.PathLike, *, workers: int | None = None,
