@@ -5,9 +5,11 @@
 A 1000-point sweep of table1-sluggish (support mass × support damping, 40 × 25) for 2000
 reference periods each, on all cores, into a fresh Zarr store.  In the same run, the
 single-system rate is measured: the compiled loop (``engine.run_flow``) on one core, over 40
-of the sweep's own grid points and the same length.  The sweep runs three times (median wall
-time); its firings per second (firings counted in the store) are compared with that rate × the
-number of workers; the target is ≥ 70 %.  Prints one JSON document to stdout, notes to stderr.
+of the sweep's own grid points and the same length, and the rate of that loop on every core at
+once.  Five rounds, each measuring all three side by side (this shared machine drifts); per
+round the sweep's firings per second (firings counted in the store) are compared with the
+one-core rate × the number of workers, and the median over rounds is reported; the target is
+≥ 70 %.  Prints one JSON document to stdout, notes to stderr.
 """
 
 from __future__ import annotations
@@ -37,8 +39,8 @@ from huygens_sync.sweep.spec import sweep_from_dict
 TARGET = 0.70
 PAUSE = 10.0
 """Seconds of rest after all-core work, before a one-core measurement."""
-FULL = {"masses": 40, "dampings": 25, "periods": 2000, "repeats": 3, "sample": 40}
-QUICK = {"masses": 8, "dampings": 5, "periods": 500, "repeats": 2, "sample": 10}
+FULL = {"masses": 40, "dampings": 25, "periods": 2000, "rounds": 5, "sample": 40}
+QUICK = {"masses": 8, "dampings": 5, "periods": 500, "rounds": 2, "sample": 10}
 
 
 def note(message: str) -> None:
@@ -94,6 +96,16 @@ def parallel_kernel_rate(spec, points: int, workers: int) -> float:
         return sum(pool.map(lambda _: kernel_rate(spec, points)[0], range(workers)))
 
 
+def sweep_wall(spec, workers: int) -> tuple[float, int]:
+    """Wall seconds of one whole run_sweep call into a fresh store, and the firings it stored."""
+    with tempfile.TemporaryDirectory() as folder:
+        store = Path(folder) / "bench.zarr"
+        started = time.perf_counter()
+        run_sweep(spec, store, workers=workers)
+        wall = time.perf_counter() - started
+        return wall, int(xr.open_zarr(store, chunks=None)["firings"].values.sum())
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="a ~25× smaller sweep, for a smoke run")
@@ -101,46 +113,45 @@ def main() -> None:
     args = parser.parse_args()
     size = QUICK if args.quick else FULL
     spec = spec_for(size)
-    note(f"kernel rate, one core, {size['sample']} grid points × {size['repeats']}")
-    kernel = kernel_rate(spec, size["sample"], size["repeats"])
-    note(f"kernel rate, {args.workers} copies at once")
-    parallel = [parallel_kernel_rate(spec, size["sample"], args.workers) for _ in range(size["repeats"])]
-    walls, firings = [], 0
-    for repeat in range(size["repeats"]):
+    rounds = []
+    for number in range(1, size["rounds"] + 1):
+        # After all-core work this machine runs one loop slower for some seconds (seen with
+        # any CPU-bound load): rest first, and take the best pass, so that a slow spell
+        # never lowers the one-core rate and flatters the ratio.
         time.sleep(PAUSE)
-        with tempfile.TemporaryDirectory() as folder:
-            store = Path(folder) / "bench.zarr"
-            note(f"sweep of {spec.n_points} points on {args.workers} workers ({repeat + 1}/{size['repeats']})")
-            started = time.perf_counter()
-            run_sweep(spec, store, workers=args.workers)
-            walls.append(time.perf_counter() - started)
-            firings = int(xr.open_zarr(store, chunks=None)["firings"].values.sum())
-    # Right after both cores were busy this machine runs one loop at about half speed for a
-    # few seconds (seen with any CPU-bound load, not only sweeps): wait it out.
-    time.sleep(PAUSE)
-    note("kernel rate again (the machine may have changed)")
-    kernel += kernel_rate(spec, size["sample"], size["repeats"])
-    wall = statistics.median(walls)
-    single = statistics.median(kernel)
-    ceiling = statistics.median(parallel)
-    sweep_rate = firings / wall
-    efficiency = sweep_rate / (single * args.workers)
+        note(f"round {number}/{size['rounds']}: kernel on one core, {size['sample']} grid points × 3")
+        single = max(kernel_rate(spec, size["sample"], 3))
+        note(f"round {number}: {args.workers} kernels at once")
+        parallel = parallel_kernel_rate(spec, size["sample"], args.workers)
+        note(f"round {number}: sweep of {spec.n_points} points on {args.workers} workers")
+        wall, firings = sweep_wall(spec, args.workers)
+        rounds.append({"single_kernel": single, "parallel_kernel": parallel, "sweep_wall_seconds": wall,
+                       "sweep_firings_per_second": firings / wall,
+                       "efficiency": firings / wall / (single * args.workers)})
+
+    def median(key: str) -> float:
+        return statistics.median(r[key] for r in rounds)
+
+    efficiency = median("efficiency")
     print(json.dumps({
         "benchmark": "huygens-sync sweep speed", "mode": "quick" if args.quick else "full",
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "machine": {"cpu_count": os.cpu_count(), "load_average_end": list(os.getloadavg())},
         "sweep": {"points": spec.n_points, "periods_per_point": size["periods"], "workers": args.workers,
-                  "firings": firings, "wall_seconds": wall, "wall_seconds_repeats": walls,
-                  "firings_per_second": sweep_rate,
+                  "firings": firings, "wall_seconds": median("sweep_wall_seconds"),
+                  "firings_per_second": median("sweep_firings_per_second"),
                   "what": "whole run_sweep call: spec grid, analysis of every point, simulation, store writes"},
-        "single_system_kernel": {"median": single, "repeats": kernel,
-                                 "what": "engine.run_flow alone over a sample of the sweep's grid points, one core, firings/s"},
-        "parallel_kernel": {"median": ceiling, "repeats": parallel,
+        "single_system_kernel": {"median": median("single_kernel"),
+                                 "what": "engine.run_flow alone over a sample of the sweep's grid points, one core, "
+                                         "firings/s (best of 3 passes per round)"},
+        "parallel_kernel": {"median": median("parallel_kernel"),
                             "what": f"{args.workers} copies of run_flow at once on threads, total firings/s"},
         "efficiency": {"measured": efficiency, "threshold": TARGET, "met": efficiency >= TARGET,
-                       "what": "sweep firings/s over (one-core kernel firings/s × workers)"},
-        "efficiency_vs_parallel_kernel": {"measured": sweep_rate / ceiling,
-                                          "what": "sweep firings/s over the all-cores kernel ceiling"},
+                       "what": "per round, sweep firings/s over (one-core kernel firings/s × workers); median"},
+        "efficiency_vs_parallel_kernel": {"measured": statistics.median(r["sweep_firings_per_second"] / r["parallel_kernel"]
+                                                                        for r in rounds),
+                                          "what": "per round, sweep firings/s over the all-cores kernel ceiling; median"},
+        "rounds": rounds,
     }, indent=2))
 
 

@@ -57,13 +57,10 @@ def constrained_motion(assembled: AssembledSystem, direction: np.ndarray) -> Con
         raise ValueError(f"direction must be {assembled.size} finite numbers, not all zero")
     mass, damping, stiffness, impulses = assembled.dimensionless()
     sin_gamma_ref = assembled.reference.decay_rate / assembled.reference.natural_frequency(assembled.gravity)
-    m_s = d @ mass @ d
-    c_s = 2.0 * sin_gamma_ref * (d @ damping @ d)
-    k_s = d @ stiffness @ d
+    m_s, c_s, k_s = (float(d.dot(matrix.dot(d))) for matrix in (mass, damping, stiffness))
+    c_s *= 2.0 * sin_gamma_ref
     sin_gamma = (c_s / (2.0 * m_s)) / math.sqrt(k_s / m_s) if k_s > 0 else math.inf
-    pendulums = list(assembled.pendulum_index)
-    relative_impulse = impulses[np.arange(assembled.n_clocks), pendulums]   # I_i / I
-    kick = np.abs(d[pendulums]) @ relative_impulse
+    kick = sum(abs(d[p]) * impulses[i, p] for i, p in enumerate(assembled.pendulum_index))   # I_i / I
     if kick == 0.0 or not sin_gamma < 1.0:
         return ConstrainedMotion(direction=d, sin_gamma=sin_gamma, velocity=None)
     peak = limit_cycle_speed(kick / m_s, sin_gamma) / limit_cycle_speed(1.0, sin_gamma_ref)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 
-from ..system.assemble import AssembledSystem, state_matrix
+from ..system.assemble import AssembledSystem
 from .modes import UndampedModes
 
 
@@ -48,7 +48,7 @@ def damped_modes(assembled: AssembledSystem, modes: UndampedModes) -> DampedMode
     p = assembled.reference
     omega_n = p.natural_frequency(assembled.gravity)
 
-    eigenvalues, eigenvectors = np.linalg.eig(state_matrix(assembled))
+    eigenvalues, eigenvectors = assembled.state_eigen
     scale = np.abs(eigenvalues).max()
     keep = eigenvalues.imag >= -1e-12 * scale          # one of each complex pair, all real ones
     eigenvalues, shapes = eigenvalues[keep], eigenvectors[: assembled.size, keep]

@@ -63,7 +63,7 @@ class UndampedModes:
 def undamped_modes(assembled: AssembledSystem) -> UndampedModes:
     """Solve Eq. (12) for ``assembled`` and classify the modes."""
     mass, _, stiffness, _ = assembled.dimensionless()
-    eigenvalues, vectors = scipy.linalg.eigh(stiffness, mass)
+    eigenvalues, vectors = scipy.linalg.eigh(stiffness, mass, check_finite=False)   # assembled: finite
     vectors = _canonical_degenerate(eigenvalues, vectors, mass)
     vectors = _first_positive(vectors)
     pendulums = vectors[list(assembled.pendulum_index), :]
@@ -97,9 +97,12 @@ def pendulum_phase(components) -> str:
 
 def _first_positive(vectors: np.ndarray) -> np.ndarray:
     """Each column signed so that its first significant component is positive."""
-    magnitude = np.abs(vectors)
-    first = np.argmax(magnitude > ZERO_COMPONENT * magnitude.max(axis=0), axis=0)
-    return vectors * np.where(vectors[first, np.arange(vectors.shape[1])] < 0, -1.0, 1.0)
+    signs = []
+    for column in vectors.T.tolist():             # a handful of short columns: plain floats
+        threshold = ZERO_COMPONENT * max(abs(v) for v in column)
+        first = next(v for v in column if abs(v) > threshold)
+        signs.append(-1.0 if first < 0 else 1.0)
+    return vectors * np.array(signs)
 
 
 def _canonical_degenerate(eigenvalues: np.ndarray, vectors: np.ndarray, mass: np.ndarray) -> np.ndarray:

@@ -186,30 +186,35 @@ def _mean_or_nan(values: np.ndarray) -> float:
     return float(values.sum()) / len(values) if len(values) else math.nan
 
 
+def _between(times: np.ndarray, t0: float, t1: float) -> slice:
+    """The records with t0 ≤ t ≤ t1, as a slice (``times`` sorted)."""
+    return slice(int(np.searchsorted(times, t0, "left")), int(np.searchsorted(times, t1, "right")))
+
+
 def _clock(own: CrossingRecord, peaks: PeakRecord, k: int, coordinate: str, t_start: float,
            window: tuple[float, float], reference: ReferenceClock) -> tuple[ClockDiagnostics, float]:
     t0, t1 = window
-    in_run = (own.time >= t_start) & (own.time <= t1)
-    in_window = (own.time >= t0) & (own.time <= t1)
+    in_run, in_window = _between(own.time, t_start, t1), _between(own.time, t0, t1)
     times = own.time[in_window]
     span = float(times[-1] - times[0]) if len(times) >= 2 else 0.0
     omega = math.pi * (len(times) - 1) / span if span > 0 else math.nan
-    fired_in_window = own.fired & in_window
-    stopped = not fired_in_window.any() or len(times) < 2
+    fired_in_window = own.fired[in_window]
+    stopped = len(times) < 2 or not fired_in_window.any()
     stopped_time = None
     if stopped:
-        fired_times = own.time[own.fired & in_run]
+        run_times, run_fired = own.time[in_run], own.fired[in_run]
+        fired_times = run_times[run_fired]
         if len(fired_times) == 0:
             stopped_time = float(t_start)
         else:
             last = fired_times[-1]
-            later = own.time[(own.time > last) & ~own.fired & in_run]
+            later = run_times[(run_times > last) & ~run_fired]
             stopped_time = float(later[0] if len(later) else last)
     mask = (peaks.clock == k) & (peaks.time >= t0) & (peaks.time <= t1)
     diag = ClockDiagnostics(
-        coordinate=coordinate, firings=int(np.count_nonzero(own.fired & in_run)),
+        coordinate=coordinate, firings=int(np.count_nonzero(own.fired[in_run])),
         frequency_ratio=omega / reference.omega_n,
-        peak_speed_ratio=_mean_or_nan(own.speed_after[fired_in_window]) / reference.v_P,
+        peak_speed_ratio=_mean_or_nan(own.speed_after[in_window][fired_in_window]) / reference.v_P,
         amplitude_ratio=_mean_or_nan(np.abs(peaks.value[mask])) / reference.x_A,
         stopped=stopped, stopped_time=stopped_time)
     return diag, omega
@@ -254,8 +259,9 @@ def diagnose(crossings: CrossingRecord, peaks: PeakRecord, *, coordinates: tuple
         return Diagnostics(clocks, SyncDiagnostics(state, False, (), None, rate), window)
 
     series = [_phase_difference(per_clock[k], per_clock[0]) for k in range(1, len(clocks))]
-    series = [(t[t <= window[1]], d[t <= window[1]]) for t, d in series]
-    in_window = [d[t >= window[0]] for t, d in series]
+    until_end = [_between(t, -math.inf, window[1]) for t, _ in series]
+    series = [(t[keep], d[keep]) for (t, d), keep in zip(series, until_end)]
+    in_window = [d[_between(t, window[0], math.inf)] for t, d in series]
     means = [_mean_or_nan(d) for d in in_window]
     phase_ok = all(len(d) and np.ptp(d) <= 2.0 * tolerances.phase_deg for d in in_window)
     frequency_ok = (not any_stopped and bool(np.all(np.isfinite(omegas)))

@@ -79,7 +79,7 @@ def make_flow(assembled: AssembledSystem, *, step_angle: float = STEP_ANGLE, cel
     if not 0.0 < step_angle <= MAX_STEP_ANGLE:
         raise ValueError(f"step_angle must be in (0, {MAX_STEP_ANGLE}] rad, got {step_angle!r}")
     matrix = state_matrix(assembled)
-    rho = np.abs(np.linalg.eigvals(matrix)).max()
+    rho = np.abs(assembled.state_eigen[0]).max()
     cell = step_angle / rho / cells
     scale, scaled = _well_scaled(matrix, rho)
     return Flow(matrix=matrix, cell=cell, cell_maps=_cell_maps(scaled, scale, cell, cells),

@@ -47,6 +47,8 @@ class CrossingRecord:
 
     @staticmethod
     def concatenate(parts: list[CrossingRecord]) -> CrossingRecord:
+        if len(parts) == 1:
+            return parts[0]
         return CrossingRecord(*(np.concatenate([getattr(p, name) for p in parts]) if parts
                                 else np.empty(0, dtype) for name, dtype in _CROSSING_DTYPES.items()))
 
@@ -74,6 +76,8 @@ class PeakRecord:
 
     @staticmethod
     def concatenate(parts: list[PeakRecord]) -> PeakRecord:
+        if len(parts) == 1:
+            return parts[0]
         return PeakRecord(*(np.concatenate([getattr(p, name) for p in parts]) if parts
                             else np.empty(0, dtype) for name, dtype in _PEAK_DTYPES.items()))
 

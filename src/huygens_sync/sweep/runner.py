@@ -195,8 +195,10 @@ def _nan(value: float | None) -> float:
 
 def _run_pool(spec: SweepSpec, pending, processes: int, finished) -> None:
     """A process pool, forked (where safe) after compiling the kernel here so that the children
-    start with it compiled.  Ctrl-C reaches this process only; it stops the children."""
-    simulate(spec.base, periods=2.0, trajectory_periods=0)
+    start with it compiled (and threadpoolctl with its libraries found: 40 ms the first time).
+    Ctrl-C reaches this process only; it stops the children."""
+    with threadpool_limits(limits=1, user_api="blas"):
+        simulate(spec.base, periods=2.0, trajectory_periods=0)
     fork = "fork" in multiprocessing.get_all_start_methods() and sys.platform != "darwin"
     pool = ProcessPoolExecutor(max_workers=processes, initializer=signal.signal,
                                initargs=(signal.SIGINT, signal.SIG_IGN),

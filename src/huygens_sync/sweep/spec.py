@@ -20,7 +20,6 @@ every grid point is built through :func:`system_from_dict` and checked before an
 
 from __future__ import annotations
 
-import copy
 import difflib
 import hashlib
 import json
@@ -316,13 +315,23 @@ def _required(path: str, raw: dict, keys) -> None:
 
 
 def _with_values(base_data: dict, values: dict[str, float]) -> dict:
-    data = copy.deepcopy(base_data)
+    data = _copy_tables(base_data)
     for parameter, value in values.items():
         *tables, key = parameter.split(".")
         target = data
         for name in tables:
             target = target[int(name) - 1] if name.isdecimal() else target.setdefault(name, {})
         target[key] = value
+    return data
+
+
+def _copy_tables(data):
+    """A copy of nested TOML tables and arrays (a few times quicker than copy.deepcopy, which
+    showed in sweeps: one copy per grid point)."""
+    if isinstance(data, dict):
+        return {key: _copy_tables(value) for key, value in data.items()}
+    if isinstance(data, list):
+        return [_copy_tables(value) for value in data]
     return data
 
 

@@ -76,6 +76,14 @@ class AssembledSystem:
         """A of ż = A z, z = (q, q̇), between firings (1/s); computed once, read-only."""
         return _state_matrix(self)
 
+    @cached_property
+    def state_eigen(self) -> tuple[np.ndarray, np.ndarray]:
+        """Eigenvalues (1/s) and eigenvectors of :attr:`state_matrix`, computed once (the
+        damped modes and the simulator's step both need them); read-only."""
+        values, vectors = np.linalg.eig(self.state_matrix)
+        values.flags.writeable = vectors.flags.writeable = False
+        return values, vectors
+
     @property
     def n_clocks(self) -> int:
         return len(self.pendulum_index)
