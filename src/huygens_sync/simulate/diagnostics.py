@@ -177,7 +177,7 @@ def _phase_difference(own: CrossingRecord, reference: CrossingRecord) -> tuple[n
     ref_times, ref_phase = _phase_of(reference)
     if len(ref_times) == 0:
         return np.empty(0), np.empty(0)
-    keep = (times >= ref_times[0]) & (times <= ref_times[-1])
+    keep = _between(times, ref_times[0], ref_times[-1])
     times = times[keep]
     return times, np.degrees(phase[keep] - np.interp(times, ref_times, ref_phase))
 
