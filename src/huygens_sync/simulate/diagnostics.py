@@ -210,12 +210,12 @@ def _clock(own: CrossingRecord, peaks: PeakRecord, k: int, coordinate: str, t_st
             last = fired_times[-1]
             later = run_times[(run_times > last) & ~run_fired]
             stopped_time = float(later[0] if len(later) else last)
-    mask = (peaks.clock == k) & (peaks.time >= t0) & (peaks.time <= t1)
+    turns = peaks.value[(peaks.clock == k) & (peaks.time >= t0) & (peaks.time <= t1)] if len(peaks) else peaks.value
     diag = ClockDiagnostics(
         coordinate=coordinate, firings=int(np.count_nonzero(own.fired[in_run])),
         frequency_ratio=omega / reference.omega_n,
         peak_speed_ratio=_mean_or_nan(own.speed_after[in_window][fired_in_window]) / reference.v_P,
-        amplitude_ratio=_mean_or_nan(np.abs(peaks.value[mask])) / reference.x_A,
+        amplitude_ratio=_mean_or_nan(np.abs(turns)) / reference.x_A,
         stopped=stopped, stopped_time=stopped_time)
     return diag, omega
 
@@ -251,9 +251,10 @@ def diagnose(crossings: CrossingRecord, peaks: PeakRecord, *, coordinates: tuple
     results = [_clock(per_clock[k], peaks, k, name, t_start, window, reference)
                for k, name in enumerate(coordinates)]
     clocks = tuple(r[0] for r in results)
-    omegas = np.array([r[1] for r in results])
+    omegas = [r[1] for r in results]                # a few floats: plain Python is quickest
+    mean_omega = sum(omegas) / len(omegas)
     any_stopped = any(c.stopped for c in clocks)
-    rate = None if any_stopped else float((omegas.mean() / reference.omega_nd - 1.0) * SECONDS_PER_DAY)
+    rate = None if any_stopped else (mean_omega / reference.omega_nd - 1.0) * SECONDS_PER_DAY
     if len(clocks) == 1:
         state = "stopped" if any_stopped else "running"
         return Diagnostics(clocks, SyncDiagnostics(state, False, (), None, rate), window)
@@ -263,9 +264,9 @@ def diagnose(crossings: CrossingRecord, peaks: PeakRecord, *, coordinates: tuple
     series = [(t[keep], d[keep]) for (t, d), keep in zip(series, until_end)]
     in_window = [d[_between(t, window[0], math.inf)] for t, d in series]
     means = [_mean_or_nan(d) for d in in_window]
-    phase_ok = all(len(d) and np.ptp(d) <= 2.0 * tolerances.phase_deg for d in in_window)
-    frequency_ok = (not any_stopped and bool(np.all(np.isfinite(omegas)))
-                    and np.ptp(omegas) <= tolerances.frequency * abs(omegas.mean()))
+    phase_ok = all(len(d) and d.max() - d.min() <= 2.0 * tolerances.phase_deg for d in in_window)
+    frequency_ok = (not any_stopped and all(map(math.isfinite, omegas))
+                    and max(omegas) - min(omegas) <= tolerances.frequency * abs(mean_omega))
     locked = bool(not any_stopped and phase_ok and frequency_ok)
     wrapped = tuple(float(wrap_degrees(m)) if math.isfinite(m) else math.nan for m in means)
 
@@ -276,8 +277,8 @@ def diagnose(crossings: CrossingRecord, peaks: PeakRecord, *, coordinates: tuple
             bad = np.abs(d - m) > tolerances.phase_deg
             if bad.any():
                 last_bad = max(last_bad, float(t[bad][-1]))
-        after = np.concatenate([t[t > last_bad] for t, _ in series])
-        lock_time = float(after.min()) if len(after) else last_bad  # the last sample was out of band
+        after = [t[np.searchsorted(t, last_bad, "right")] for t, _ in series if t[-1] > last_bad]
+        lock_time = min(map(float, after)) if after else last_bad  # the last sample was out of band
 
     if any_stopped:
         state = "stopped"
