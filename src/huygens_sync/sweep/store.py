@@ -33,6 +33,7 @@ writes whole chunks once.  Attributes: ``spec_json``, ``spec_hash``, ``huygens_s
 
 from __future__ import annotations
 
+import asyncio
 import os
 import shutil
 import tempfile
@@ -172,10 +173,25 @@ class SweepStore:
             return False
 
     def write(self, first: int, stop: int, results: dict[str, np.ndarray]) -> None:
-        """Write a batch's results (whole chunks), then its ``done`` flags."""
-        for variable in VARIABLES:
-            self.arrays[variable.name][first:stop] = results[variable.name]
+        """Write a batch's results (whole chunks, every variable at once), then its ``done`` flags."""
+        _write_together([(self.arrays[v.name], results[v.name]) for v in VARIABLES], slice(first, stop))
         self.arrays["done"][first:stop] = True
+
+
+def _write_together(writes: list, rows: slice) -> None:
+    """``array[rows] = values`` for every pair, concurrently on zarr's event loop: half the CPU
+    of one write after another, which this process takes from the sweep's workers."""
+    try:
+        from zarr.core.sync import sync
+    except ImportError:     # zarr moved its internals: one after another
+        for array, values in writes:
+            array[rows] = values
+        return
+
+    async def together():
+        await asyncio.gather(*(array.async_array.setitem(rows, values) for array, values in writes))
+
+    sync(together())
 
 
 class NewStore:
