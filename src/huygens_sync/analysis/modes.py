@@ -76,7 +76,7 @@ def undamped_modes(assembled: AssembledSystem) -> UndampedModes:
         frequency_ratios=np.sqrt(np.clip(eigenvalues, 0.0, None)),
         vectors=vectors,
         clocklike=tuple(k in clocklike_set for k in range(len(eigenvalues))),
-        pendulum_phase=tuple(pendulum_phase(pendulums[:, k]) for k in range(len(eigenvalues))),
+        pendulum_phase=tuple(pendulum_phase(column) for column in pendulums.T.tolist()),
         n_clocks=assembled.n_clocks,
     )
 

@@ -104,10 +104,9 @@ def predict(*, decay_ratios: np.ndarray, clocklike: tuple[bool, ...], pendulum_p
     favoured = min(clock_modes, key=lambda k: decay_ratios[k])
     others = [decay_ratios[k] for k in range(len(decay_ratios)) if k != favoured]
     decay_ratio = float(decay_ratios[favoured] / min(others)) if others else None
-    mean_speed = {k: float(np.mean(pendulum_speeds[k])) if pendulum_speeds[k] is not None else 0.0
-                  for k in clock_modes}
-    speeds = pendulum_speeds[favoured]
-    min_speed = float(np.min(speeds)) if speeds is not None else None
+    speeds = [None if v is None else [float(x) for x in v] for v in pendulum_speeds]   # a few floats
+    mean_speed = {k: sum(speeds[k]) / len(speeds[k]) if speeds[k] is not None else 0.0 for k in clock_modes}
+    min_speed = min(speeds[favoured]) if speeds[favoured] is not None else None
     rivals = [mean_speed[k] for k in clock_modes if k != favoured]
     speed_ratio = _ratio(mean_speed[favoured], max(rivals)) if rivals else None
     name = f"mode {favoured + 1} ({_phase_words(pendulum_phase[favoured])})"
