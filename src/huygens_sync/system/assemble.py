@@ -158,26 +158,26 @@ def assemble(system: System) -> AssembledSystem:
             pivot_depth_factor = (case.offset + pend.length) / case.length
             # The case: translation, rotation, hanging weight, pivot and air dampers.
             j_case = case.mass * case.alpha * case.length**2
-            mass += case.mass * np.outer(case_velocity, case_velocity) + j_case * np.outer(case_turn, case_turn)
-            stiffness += case.mass * g * case.length * np.outer(case_turn, case_turn)
-            stiffness += pend.mass * g * case.offset * np.outer(case_turn, case_turn)
-            damping += case.c_pivot * np.outer(u, u) + case.c_air * np.outer(case_velocity, case_velocity)
+            mass += _dyad(case.mass, case_velocity) + _dyad(j_case, case_turn)
+            stiffness += _dyad(case.mass * g * case.length, case_turn)
+            stiffness += _dyad(pend.mass * g * case.offset, case_turn)
+            damping += _dyad(case.c_pivot, u) + _dyad(case.c_air, case_velocity)
             momentum += case.mass * case_velocity
         # The pendulum: absolute velocity ẏ + ẋ + r u̇, rotation ẋ/e + u̇/e_case.
         velocity = support + x + pivot_depth_factor * (case_velocity - support)
         turn = x / pend.length + case_turn
         j_pend = pend.mass * pend.alpha * pend.length**2
-        mass += pend.mass * np.outer(velocity, velocity) + j_pend * np.outer(turn, turn)
-        pendulum_stiffness += pend.mass * g * pend.length * np.outer(turn, turn)
-        damping += pend.c_pivot * np.outer(x, x) + pend.c_air * np.outer(velocity, velocity)
+        mass += _dyad(pend.mass, velocity) + _dyad(j_pend, turn)
+        pendulum_stiffness += _dyad(pend.mass * g * pend.length, turn)
+        damping += _dyad(pend.c_pivot, x) + _dyad(pend.c_air, velocity)
         momentum += pend.mass * velocity
         impulses[k - 1] = pend.impulse * x
 
     stiffness += pendulum_stiffness
     if system.support is not None:
-        mass += system.support.mass * np.outer(support, support)
-        stiffness += system.support.stiffness * np.outer(support, support)
-        damping += system.support.damping * np.outer(support, support)
+        mass += _dyad(system.support.mass, support)
+        stiffness += _dyad(system.support.stiffness, support)
+        damping += _dyad(system.support.damping, support)
         momentum += system.support.mass * support
 
     for array in (mass, damping, stiffness, pendulum_stiffness, impulses, momentum):
@@ -189,6 +189,11 @@ def assemble(system: System) -> AssembledSystem:
         momentum=momentum, reference=system.reference_pendulum, gravity=g,
         moving_support=system.support is not None,
     )
+
+
+def _dyad(weight: float, row: np.ndarray) -> np.ndarray:
+    """weight · row rowᵀ: one body's term of M, C or K (see the module docstring)."""
+    return (weight * row)[:, None] * row
 
 
 def state_matrix(assembled: AssembledSystem) -> np.ndarray:
