@@ -53,7 +53,7 @@ def write_report(directory: str | os.PathLike, *, periods: float = PERIODS,
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .. import preset, simulate
+    from .. import preset
     from ..plot import paper, runs
 
     say = progress or (lambda message: None)
@@ -70,7 +70,7 @@ def write_report(directory: str | os.PathLike, *, periods: float = PERIODS,
           c.erratum or ""] for c in comparisons])))
 
     say("simulating every table case")
-    rows = theory_vs_simulation(periods=periods)
+    rows = theory_vs_simulation(periods=periods, trajectory_periods=periods)   # trajectories for the figures
     header, cells = as_table(rows)
     written.append(_write_text(root / "tables" / "theory_vs_simulation.csv", _csv(header, cells)))
 
@@ -90,10 +90,10 @@ def write_report(directory: str | os.PathLike, *, periods: float = PERIODS,
         ax.set_title(title)
         written.append(_save(fig, root / "figures" / f"{name}.png"))
         plt.close(fig)
+    near_in_phase = {row.case: row.run for row in rows if row.start == "near in-phase"}
     for case in TABLE_CASES:
         say(f"drawing sync-{case}")
-        run = simulate(preset(case), periods=periods, trajectory_periods=periods, samples_per_period=20)
-        fig = runs.plot_run(run)
+        fig = runs.plot_run(near_in_phase[case])
         fig.suptitle(f"{case}: exact simulation from the near in-phase start")
         written.append(_save(fig, root / "figures" / f"sync-{case}.png"))
         plt.close(fig)

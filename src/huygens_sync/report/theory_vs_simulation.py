@@ -10,10 +10,11 @@ Fig. 6) is simulated exactly from two stated starts, both on the reference limit
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from ..analysis.analyze import analyze
 from ..simulate.ensemble import simulate_ensemble
+from ..simulate.run import Simulation
 from ..simulate.start import phase_start
 from ..system.presets import preset
 
@@ -46,6 +47,8 @@ class TheoryVsSimulation:
     lock_time_periods: float | None
     speeds: tuple[float, ...]
     rate_seconds_per_day: float | None
+    run: Simulation | None = field(default=None, repr=False, compare=False)
+    """The simulation itself (its trajectory sampled over ``trajectory_periods``)."""
 
     @property
     def agrees(self) -> bool | None:
@@ -69,8 +72,13 @@ class TheoryVsSimulation:
 
 
 def theory_vs_simulation(*, periods: float = PERIODS, workers: int | None = None,
-                         cases: tuple[str, ...] = CASES) -> list[TheoryVsSimulation]:
-    """Analyze and simulate every case from every start (one start for a single clock)."""
+                         cases: tuple[str, ...] = CASES,
+                         trajectory_periods: float = 0.0) -> list[TheoryVsSimulation]:
+    """Analyze and simulate every case from every start (one start for a single clock).
+
+    ``trajectory_periods``: how much of each run's end to keep sampled in ``row.run`` (20
+    samples per period), for plots; default none.
+    """
     jobs = []
     analyses = {}
     for name in cases:
@@ -81,7 +89,7 @@ def theory_vs_simulation(*, periods: float = PERIODS, workers: int | None = None
                              [0.0, phase] if phase is not None else [0.0])
             jobs.append((name, analysis.system, start, z0))
     runs = simulate_ensemble([j[1] for j in jobs], initials=[j[3] for j in jobs], periods=periods,
-                             workers=workers, trajectory_periods=0)
+                             workers=workers, trajectory_periods=trajectory_periods)
     rows = []
     for (name, system, start, _), run in zip(jobs, runs):
         analysis = analyses[name]
@@ -97,7 +105,7 @@ def theory_vs_simulation(*, periods: float = PERIODS, workers: int | None = None
             phase_difference_deg=sync.phase_difference_deg[0] if sync.phase_difference_deg else None,
             lock_time_periods=None if sync.lock_time is None else sync.lock_time / run.reference.period,
             speeds=tuple(c.peak_speed_ratio for c in run.diagnostics.clocks),
-            rate_seconds_per_day=sync.rate_seconds_per_day))
+            rate_seconds_per_day=sync.rate_seconds_per_day, run=run))
     return rows
 
 
