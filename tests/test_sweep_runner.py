@@ -224,6 +224,53 @@ def test_paths_that_are_not_stores_are_refused(spec, tmp_path):
     assert bool(run_sweep(spec, tmp_path / "empty.zarr", workers=1).done.all())
 
 
+def test_a_missing_directory_is_refused_before_any_work(spec, tmp_path, monkeypatch):
+    monkeypatch.setattr(runner, "run_batch", lambda *a: pytest.fail("a batch ran"))
+    with pytest.raises(InvalidSystemError, match="does not exist") as caught:
+        run_sweep(spec, tmp_path / "no" / "sweep.zarr", workers=1)
+    assert caught.value.path == "--out"
+
+
+def test_a_new_store_is_written_with_its_first_batch_and_a_write_failure_is_one_error(spec, tmp_path, monkeypatch):
+    """The store appears with the first results (the workers start before it exists); a
+    store that cannot be created is the --out error, with nothing left behind."""
+    seen = []
+    real_batch = runner.run_batch
+
+    def batch(*args):
+        seen.append((tmp_path / "new.zarr").exists())
+        return real_batch(*args)
+
+    monkeypatch.setattr(runner, "run_batch", batch)
+    run_sweep(spec, tmp_path / "new.zarr", workers=1, batch_size=2)
+    assert seen == [False, True, True]
+
+    from huygens_sync.sweep import store
+
+    def refuse(*args):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(store, "_create", refuse)
+    with pytest.raises(InvalidSystemError, match="cannot write .*Permission denied") as caught:
+        run_sweep(spec, tmp_path / "refused.zarr", workers=1)
+    assert caught.value.path == "--out"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["new.zarr"]
+
+
+def test_overwrite_keeps_the_old_store_until_new_results_exist(spec, reference, tmp_path, monkeypatch):
+    path = tmp_path / "sweep.zarr"
+    run_sweep(spec, path, workers=1)
+    other = sweep_from_dict({**SPEC, "periods": 100})
+
+    def interrupted(*args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(runner, "run_batch", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(other, path, workers=1, overwrite=True)
+    assert xr.open_zarr(path, chunks=None).attrs["spec_hash"] == spec.hash
+
+
 def test_without_starts_each_point_starts_as_the_system_says(tmp_path):
     """One clock (nothing to compare: other_clock is empty), and the system's own start."""
     spec = sweep_from_dict({"preset": "sliding-pivot", "periods": 50,
