@@ -271,6 +271,12 @@ def test_overwrite_keeps_the_old_store_until_new_results_exist(spec, reference, 
     assert xr.open_zarr(path, chunks=None).attrs["spec_hash"] == spec.hash
 
 
+def test_writes_one_array_at_a_time_if_zarr_moves_its_event_loop_helper(spec, reference, tmp_path, monkeypatch):
+    ds, _, _ = reference
+    monkeypatch.setitem(sys.modules, "zarr.core.sync", None)     # its import now fails
+    assert_same_store(ds, run_sweep(spec, tmp_path / "plain.zarr", workers=1).load())
+
+
 def test_without_starts_each_point_starts_as_the_system_says(tmp_path):
     """One clock (nothing to compare: other_clock is empty), and the system's own start."""
     spec = sweep_from_dict({"preset": "sliding-pivot", "periods": 50,
