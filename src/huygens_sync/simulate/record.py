@@ -47,10 +47,7 @@ class CrossingRecord:
 
     @staticmethod
     def concatenate(parts: list[CrossingRecord]) -> CrossingRecord:
-        if len(parts) == 1:
-            return parts[0]
-        return CrossingRecord(*(np.concatenate([getattr(p, name) for p in parts]) if parts
-                                else np.empty(0, dtype) for name, dtype in _CROSSING_DTYPES.items()))
+        return _concatenate(CrossingRecord, parts, _CROSSING_DTYPES)
 
 
 @dataclass(frozen=True)
@@ -76,13 +73,18 @@ class PeakRecord:
 
     @staticmethod
     def concatenate(parts: list[PeakRecord]) -> PeakRecord:
-        if len(parts) == 1:
-            return parts[0]
-        return PeakRecord(*(np.concatenate([getattr(p, name) for p in parts]) if parts
-                            else np.empty(0, dtype) for name, dtype in _PEAK_DTYPES.items()))
+        return _concatenate(PeakRecord, parts, _PEAK_DTYPES)
 
 
 _CROSSING_DTYPES = {"time": np.float64, "clock": np.int32, "direction": np.int8,
                     "speed_before": np.float64, "speed_after": np.float64, "fired": np.bool_}
 _CROSSING_FIELDS = tuple(_CROSSING_DTYPES)
 _PEAK_DTYPES = {"time": np.float64, "clock": np.int32, "value": np.float64}
+
+
+def _concatenate(record_type, parts: list, dtypes: dict):
+    """The parts joined column by column (one part is returned as it is; none, empty columns)."""
+    if len(parts) == 1:
+        return parts[0]
+    return record_type(*(np.concatenate([getattr(p, name) for p in parts]) if parts
+                         else np.empty(0, dtype) for name, dtype in dtypes.items()))
