@@ -30,7 +30,7 @@ import numba  # noqa: E402
 import scipy  # noqa: E402
 
 import huygens_sync as hs  # noqa: E402
-from huygens_sync.analysis.reference import reference_clock  # noqa: E402
+from huygens_sync.system.reference import reference_clock  # noqa: E402
 from huygens_sync.simulate.engine import run_flow  # noqa: E402
 from huygens_sync.simulate.flow import make_flow  # noqa: E402
 from huygens_sync.simulate.run import COINCIDENCE  # noqa: E402

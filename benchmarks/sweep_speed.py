@@ -29,7 +29,7 @@ import xarray as xr
 from threadpoolctl import threadpool_limits
 
 import huygens_sync as hs
-from huygens_sync.analysis.reference import reference_clock
+from huygens_sync.system.reference import reference_clock
 from huygens_sync.simulate.engine import run_flow
 from huygens_sync.simulate.flow import make_flow
 from huygens_sync.simulate.start import phase_start

@@ -17,7 +17,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import huygens_sync as hs
-from huygens_sync.analysis.reference import reference_clock
+from huygens_sync.system.reference import reference_clock
 from huygens_sync.simulate.diagnostics import (
     ClockDiagnostics, Diagnostics, LockTolerances, SyncDiagnostics, clock_phases, diagnose,
     phase_difference, wrap_degrees,

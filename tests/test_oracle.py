@@ -16,7 +16,7 @@ import pytest
 from scipy.linalg import expm
 
 import huygens_sync as hs
-from huygens_sync.analysis.reference import reference_clock
+from huygens_sync.system.reference import reference_clock
 
 from oracle import OracleRun, integrate, kick
 

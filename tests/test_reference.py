@@ -8,7 +8,7 @@ from hypothesis import given, settings, strategies as st
 from scipy.integrate import solve_ivp
 
 from huygens_sync import Pendulum, preset
-from huygens_sync.analysis.reference import limit_cycle_speed, reference_clock
+from huygens_sync.system.reference import limit_cycle_speed, reference_clock
 
 G = 9.80665
 

@@ -32,8 +32,9 @@ import pytest
 from scipy.linalg import eigh, expm
 
 import huygens_sync as hs
-from huygens_sync.analysis.reference import reference_clock
+from huygens_sync.system.reference import reference_clock
 from huygens_sync.simulate.run import COINCIDENCE
+from huygens_sync.simulate.diagnostics import phase_difference
 from huygens_sync.simulate.start import phase_start
 
 from oracle import first_order_matrix, integrate
@@ -637,14 +638,13 @@ def test_netcdf_write_failure_leaves_nothing_behind(tmp_path):
     (dict(periods=math.nan), "periods"),
     (dict(periods=math.inf), "periods"),
     (dict(periods=True), "periods"),
-    (dict(periods=10, start_mode=0), "start_mode"),
-    (dict(periods=10, start_mode=4), "start_mode"),
-    (dict(periods=10, start_mode=1, initial=np.zeros(6)), "start_mode"),
+    (dict(periods=10, phases=[30.0], initial=np.zeros(6)), "phases"),
+    (dict(periods=10, phases=[30.0, 40.0]), "phases"),
+    (dict(periods=10, phases=[math.nan]), "phases.2"),
     (dict(periods=10, initial=np.zeros(5)), "initial"),
     (dict(periods=10, initial=[math.nan, 0, 0, 0, 0, 0]), "initial"),
     (dict(periods=10, initial=hs.InitialState(displacement={"x3": 0.01})), "initial.displacement.x3"),
     (dict(periods=10, initial=hs.InitialState(velocity={"u1": 0.01})), "initial.velocity.u1"),
-    (dict(periods=10, start_mode=1, energy=0.0), "energy"),
     (dict(periods=10, window_fraction=1.5), "window_fraction"),
     (dict(periods=10, window_fraction=0.0), "window_fraction"),
 ])
@@ -680,10 +680,31 @@ def test_bad_step_angle_raises_invalid_system_error():
     assert error.value.path == "step_angle"
 
 
-def test_non_integer_start_mode_raises_invalid_system_error():
+@pytest.mark.parametrize("mode, energy, field", [
+    (0, 1.0, "start_mode"), (4, 1.0, "start_mode"), (1.5, 1.0, "start_mode"), (True, 1.0, "start_mode"),
+    (1, 0.0, "energy"), (1, math.nan, "energy"),
+])
+def test_bad_mode_starts_raise_invalid_system_error(mode, energy, field):
     with pytest.raises(hs.InvalidSystemError) as error:
-        hs.simulate(hs.preset("table1-identical"), periods=5, start_mode=1.5)
-    assert error.value.path == "start_mode"
+        hs.mode_start(hs.preset("table1-identical"), mode, energy=energy)
+    assert error.value.path == field
+
+
+def test_phases_start_each_later_clock_that_far_behind_clock_1():
+    """phases=DEG puts clock k ≥ 2 DEG behind clock 1 on the reference limit cycle: the
+    run's first phase difference is −DEG, and one number equals the list of one per clock."""
+    system = hs.preset("table1-sluggish")
+    ref = reference(system)
+    z0 = hs.simulate(system, periods=1, phases=40.0).initial_state
+    lag = math.radians(-40.0)
+    np.testing.assert_allclose(z0, [0.0, ref.x_A * math.sin(lag), 0.0, ref.v_P, ref.v_P * math.cos(lag), 0.0],
+                               rtol=1e-15, atol=0)
+    three = hs.System(clocks=(system.clocks[0],) * 3, support=system.support)
+    np.testing.assert_array_equal(hs.simulate(three, periods=1, phases=25.0).initial_state,
+                                  hs.simulate(three, periods=1, phases=[25.0, 25.0]).initial_state)
+    run = hs.simulate(system, periods=3, phases=40.0)
+    times, difference = phase_difference(run.crossings, 1)
+    assert difference[0] == pytest.approx(-40.0, abs=2.0)
 
 
 def test_initial_state_forms_and_default_start():
@@ -708,7 +729,7 @@ def test_initial_state_forms_and_default_start():
     _, vectors = eigh(assembled.stiffness, assembled.mass)
     m_eff = system.reference_pendulum.mass * (1 + system.reference_pendulum.alpha)
     for mode in (1, 2, 3):
-        z0 = hs.simulate(system, periods=1, start_mode=mode, energy=0.7).initial_state
+        z0 = hs.simulate(system, periods=1, initial=hs.mode_start(system, mode, energy=0.7)).initial_state
         q, v = z0[:3], z0[3:]
         assert np.all(q == 0.0)
         cosine = abs(v @ assembled.mass @ vectors[:, mode - 1]) / math.sqrt(

@@ -21,7 +21,7 @@ import pytest
 import xarray as xr
 
 import huygens_sync as hs
-from huygens_sync.analysis.reference import reference_clock
+from huygens_sync.system.reference import reference_clock
 from huygens_sync.simulate.start import phase_start
 from huygens_sync.sweep import PHASES, STATES, VERDICTS, decode, run_sweep, runner, sweep_from_dict
 from huygens_sync.system.params import InvalidSystemError

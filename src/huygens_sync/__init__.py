@@ -13,6 +13,7 @@ and says what really happens.
 
 from ._warnings import HuygensSyncWarning
 from .analysis.analyze import Analysis, analyze
+from .analysis.modes import mode_start
 from .analysis.predict import Prediction, PredictionThresholds
 from .simulate.diagnostics import Diagnostics, LockTolerances
 from .simulate.ensemble import simulate_ensemble
@@ -29,6 +30,6 @@ __all__ = [
     "Analysis", "AssembledSystem", "Case", "CaseParameters", "Clock", "Diagnostics", "Escapement",
     "HuygensSyncWarning", "InitialState", "InvalidSystemError", "LockTolerances", "PaperParameters",
     "Pendulum", "Prediction", "PredictionThresholds", "Simulation", "Support", "System", "analyze",
-    "assemble", "load_system", "preset", "preset_names", "simulate", "simulate_ensemble", "system_from_dict",
+    "assemble", "load_system", "mode_start", "preset", "preset_names", "simulate", "simulate_ensemble", "system_from_dict",
     "system_to_toml",
 ]

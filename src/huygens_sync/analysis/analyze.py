@@ -14,7 +14,7 @@ from .damping import DampedModes, damped_modes
 from .escapement import VelocityChanges, modal_velocity_changes
 from .modes import UndampedModes, undamped_modes
 from .predict import Prediction, PredictionThresholds, predict
-from .reference import ReferenceClock, reference_clock
+from ..system.reference import ReferenceClock
 
 
 @dataclass(frozen=True)
@@ -119,7 +119,7 @@ def analyze(system: System, *, thresholds: PredictionThresholds = PredictionThre
                          pendulum_speeds=[c.pendulum_speeds(assembled) for c in constrained],
                          thresholds=thresholds)
     return Analysis(system=system, assembled=assembled,
-                    reference=reference_clock(system.reference_pendulum, system.gravity),
+                    reference=assembled.reference_clock,
                     modes=modes, velocity_changes=modal_velocity_changes(assembled, modes),
                     damped=damped, constrained=constrained, prediction=prediction)
 

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..system.assemble import AssembledSystem
-from .reference import limit_cycle_speed
+from ..system.reference import limit_cycle_speed
 
 
 @dataclass(frozen=True)
@@ -56,7 +56,7 @@ def constrained_motion(assembled: AssembledSystem, direction: np.ndarray) -> Con
     if d.shape != (assembled.size,) or not np.isfinite(d).all() or not d.any():
         raise ValueError(f"direction must be {assembled.size} finite numbers, not all zero")
     mass, damping, stiffness, impulses = assembled.dimensionless()
-    sin_gamma_ref = assembled.reference.decay_rate / assembled.reference.natural_frequency(assembled.gravity)
+    sin_gamma_ref = assembled.reference_clock.sin_gamma
     m_s, c_s, k_s = (float(d.dot(matrix.dot(d))) for matrix in (mass, damping, stiffness))
     c_s *= 2.0 * sin_gamma_ref
     sin_gamma = (c_s / (2.0 * m_s)) / math.sqrt(k_s / m_s) if k_s > 0 else math.inf

@@ -16,12 +16,14 @@ of kinetic energy it is not fooled by a light support carried along by the pendu
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
 
-from ..system.assemble import AssembledSystem
+from ..system.assemble import AssembledSystem, assemble
+from ..system.params import InvalidSystemError, System, check_number
 
 ZERO_COMPONENT = 1e-8
 """A component smaller than this times the largest one counts as zero (signs, phases)."""
@@ -79,6 +81,24 @@ def undamped_modes(assembled: AssembledSystem) -> UndampedModes:
         pendulum_phase=tuple(pendulum_phase(column) for column in pendulums.T.tolist()),
         n_clocks=assembled.n_clocks,
     )
+
+
+def mode_start(system: System, mode: int, *, energy: float = 1.0) -> np.ndarray:
+    """A start state z = (q, q̇): zero displacements, velocities along undamped mode ``mode``.
+
+    The paper's Sec. 7.2 starts.  ``mode`` counts from 1 in order of frequency (Eq. 12);
+    ``energy`` is the kinetic energy per clock in units of the reference clock's limit-cycle
+    energy ½ m(1+α) v_P², so ``energy=1`` starts the system as energetic as N clocks on their
+    limit cycles.  Pass the result to :func:`huygens_sync.simulate` as ``initial``.
+    """
+    assembled = assemble(system)
+    size = assembled.size
+    if isinstance(mode, bool) or not isinstance(mode, (int, np.integer)) or not 1 <= mode <= size:
+        raise InvalidSystemError("start_mode", f"must be a mode number from 1 to {size}, got {mode!r}")
+    energy = check_number("energy", energy, minimum=0.0, strict=True)
+    vector = undamped_modes(assembled).vectors[:, mode - 1]   # x′M_x x = 1, M_x = M/[m(1+α)]
+    velocity = assembled.reference_clock.v_P * math.sqrt(energy * assembled.n_clocks) * vector
+    return np.concatenate([np.zeros(size), velocity])
 
 
 def pendulum_phase(components) -> str:

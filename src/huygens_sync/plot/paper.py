@@ -28,7 +28,7 @@ import scipy.linalg
 from ..analysis.analyze import Analysis, analyze
 from ..analysis.constrained import halfway_direction
 from ..analysis.escapement import velocity_change_direction
-from ..analysis.reference import reference_clock
+from ..system.reference import reference_clock
 from ..system.assemble import state_matrix
 from ..system.params import STANDARD_GRAVITY, Pendulum, System
 

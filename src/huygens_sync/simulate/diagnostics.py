@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..analysis.reference import ReferenceClock
+from ..system.reference import ReferenceClock
 from .record import CrossingRecord, PeakRecord
 
 SECONDS_PER_DAY = 86400.0

@@ -16,14 +16,14 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from ..analysis.reference import ReferenceClock, reference_clock
+from ..system.reference import ReferenceClock
 from ..system.assemble import AssembledSystem, assemble
 from ..system.params import InitialState, InvalidSystemError, System, check_number
 from .diagnostics import Diagnostics, LockTolerances, diagnose
 from .engine import run_flow
 from .flow import MAX_STEP_ANGLE, STEP_ANGLE, make_flow
 from .record import CrossingRecord, PeakRecord
-from .start import mode_start, phase_start, state_from_initial
+from .start import lagging_start, phase_start, state_from_initial
 
 COINCIDENCE = 1e-12
 """Crossings closer than this (in reference periods) fire together, as one summed impulse."""
@@ -111,7 +111,7 @@ class Simulation:
 
 
 def simulate(system: System, *, periods: float, initial: InitialState | Sequence[float] | None = None,
-             start_mode: int | None = None, energy: float = 1.0,
+             phases: float | Sequence[float] | None = None,
              window_fraction: float = 0.1, tolerances: LockTolerances = LockTolerances(),
              samples_per_period: float = 20.0, trajectory_periods: float | None = None,
              coincidence: float = COINCIDENCE, step_angle: float = STEP_ANGLE,
@@ -130,10 +130,11 @@ def simulate(system: System, *, periods: float, initial: InitialState | Sequence
     initial : InitialState or array of shape (2n,), optional
         Start state; an array is z = (q, q̇) in SI units over :attr:`AssembledSystem.coordinates`.
         Default: ``system.initial`` if the system file had an ``[initial]`` table, otherwise
-        :func:`.start.phase_start` (clocks 18° apart on the reference limit cycle).
-    start_mode, energy : int, float, optional
-        Instead: zero displacements, velocities along undamped mode ``start_mode`` (1-based)
-        with ``energy`` per clock in units of the reference limit-cycle energy.
+        :func:`.start.phase_start` (clocks 18° apart on the reference limit cycle).  For
+        the paper's starts along an undamped mode, pass :func:`huygens_sync.mode_start`.
+    phases : float or sequence of float, optional
+        Instead: every clock on the reference limit cycle, clock k ≥ 2 this many degrees
+        behind clock 1 (one number for all, or one per clock k ≥ 2), cases and support at rest.
     window_fraction : float
         Final fraction of the run the diagnostics average over.
     tolerances : LockTolerances
@@ -163,8 +164,8 @@ def simulate(system: System, *, periods: float, initial: InitialState | Sequence
     if step_angle > MAX_STEP_ANGLE:
         raise InvalidSystemError("step_angle", f"must be at most {MAX_STEP_ANGLE} rad, got {step_angle!r}")
     assembled = assemble(system)
-    reference = reference_clock(system.reference_pendulum, system.gravity)
-    z0 = _initial_state(system, assembled, reference, initial, start_mode, energy)
+    reference = assembled.reference_clock
+    z0 = _initial_state(system, assembled, reference, initial, phases)
     t_end = periods * reference.period
     window_start = t_end - window_fraction * t_end
 
@@ -191,11 +192,11 @@ def simulate(system: System, *, periods: float, initial: InitialState | Sequence
                       samples=raw.samples, diagnostics=diagnostics, elapsed=elapsed)
 
 
-def _initial_state(system, assembled, reference, initial, start_mode, energy) -> np.ndarray:
-    if initial is not None and start_mode is not None:
-        raise InvalidSystemError("start_mode", "give either an initial state or a start mode, not both")
-    if start_mode is not None:
-        return mode_start(assembled, reference, start_mode, energy=energy)
+def _initial_state(system, assembled, reference, initial, phases) -> np.ndarray:
+    if initial is not None and phases is not None:
+        raise InvalidSystemError("phases", "give either an initial state or phases, not both")
+    if phases is not None:
+        return lagging_start(assembled, reference, [phases] if np.ndim(phases) == 0 else phases)
     if initial is None:
         initial = system.initial
     if initial is None:

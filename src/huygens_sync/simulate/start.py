@@ -1,12 +1,13 @@
 """Initial states for a simulation, as z = (q, q̇) in SI units.
 
-Three ways to start, all expressed through the system's named coordinates:
+Two ways to start, both expressed through the system's named coordinates:
 
 * :func:`state_from_initial`: the ``[initial]`` table of a system file;
-* :func:`mode_start`: zero displacements, velocities along undamped mode K (the paper's
-  Sec. 7.2 starts), with a chosen energy;
 * :func:`phase_start`: every pendulum on the reference limit cycle at a chosen phase, cases
   and support at rest — the default, with the clocks 18° apart.
+
+(The paper's Sec. 7.2 starts along an undamped mode need the modes, so they live in
+:func:`huygens_sync.analysis.modes.mode_start`.)
 """
 
 from __future__ import annotations
@@ -16,10 +17,9 @@ from typing import Sequence
 
 import numpy as np
 
-from ..analysis.modes import undamped_modes
-from ..analysis.reference import ReferenceClock
 from ..system.assemble import AssembledSystem
 from ..system.params import InitialState, InvalidSystemError, check_number
+from ..system.reference import ReferenceClock
 
 DEFAULT_PHASE_STEP_DEG = 18.0
 """Default start: clock k is (k − 1)·18° ahead of clock 1 on the reference limit cycle."""
@@ -34,23 +34,6 @@ def state_from_initial(initial: InitialState, assembled: AssembledSystem) -> np.
     return np.concatenate([q0, v0])
 
 
-def mode_start(assembled: AssembledSystem, reference: ReferenceClock, mode: int, *,
-               energy: float = 1.0) -> np.ndarray:
-    """Zero displacements and velocities along undamped mode ``mode`` (1-based, Eq. 12).
-
-    ``energy`` is the kinetic energy per clock in units of the reference clock's limit-cycle
-    energy ½ m(1+α) v_P², so ``energy=1`` starts the system as energetic as N clocks on
-    their limit cycles.
-    """
-    size = assembled.size
-    if isinstance(mode, bool) or not isinstance(mode, (int, np.integer)) or not 1 <= mode <= size:
-        raise InvalidSystemError("start_mode", f"must be a mode number from 1 to {size}, got {mode!r}")
-    energy = check_number("energy", energy, minimum=0.0, strict=True)
-    vector = undamped_modes(assembled).vectors[:, mode - 1]   # x′M_x x = 1, M_x = M/[m(1+α)]
-    velocity = reference.v_P * math.sqrt(energy * assembled.n_clocks) * vector
-    return np.concatenate([np.zeros(size), velocity])
-
-
 def phase_start(assembled: AssembledSystem, reference: ReferenceClock,
                 phases_deg: Sequence[float] | None = None) -> np.ndarray:
     """Pendulum k at phase φ_k of the reference limit cycle: x = x_A sin φ, ẋ = v_P cos φ.
@@ -63,8 +46,28 @@ def phase_start(assembled: AssembledSystem, reference: ReferenceClock,
         phases_deg = [DEFAULT_PHASE_STEP_DEG * k for k in range(clocks)]
     if len(phases_deg) != clocks:
         raise InvalidSystemError("phases", f"needs one phase per clock ({clocks}), got {len(phases_deg)}")
+    phases_deg = [check_number(f"phases.{k}", phase) for k, phase in enumerate(phases_deg, start=1)]
     z = np.zeros(2 * assembled.size)
     for index, phase in zip(assembled.pendulum_index, np.radians(phases_deg)):
         z[index] = reference.x_A * math.sin(phase)
         z[assembled.size + index] = reference.v_P * math.cos(phase)
     return z
+
+
+def lagging_start(assembled: AssembledSystem, reference: ReferenceClock,
+                  lags_deg: Sequence[float]) -> np.ndarray:
+    """Clock 1 at phase 0 and each clock k ≥ 2 on the reference limit cycle ``lags_deg[k-2]``
+    degrees behind it (the phase difference the diagnostics would then report is −lag).
+
+    One lag applies to every clock k ≥ 2; otherwise give one per clock k ≥ 2.
+    """
+    lags = [check_number(f"phases.{k}", lag) for k, lag in enumerate(lags_deg, start=2)]
+    others = assembled.n_clocks - 1
+    if others == 0:
+        raise InvalidSystemError("phases", "a single clock has no phase difference to set")
+    if len(lags) == 1:
+        lags = lags * others
+    if len(lags) != others:
+        raise InvalidSystemError("phases", f"needs one lag for every clock after the first "
+                                           f"({others}) or one for all, got {len(lags)}")
+    return phase_start(assembled, reference, [0.0] + [-lag for lag in lags])

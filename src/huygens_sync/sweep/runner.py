@@ -25,7 +25,6 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from ..analysis.analyze import analyze
-from ..analysis.reference import reference_clock
 from ..simulate.run import simulate
 from ..simulate.start import phase_start
 from ..system.assemble import assemble
@@ -169,7 +168,7 @@ def _predict(system: System, out: dict, local: tuple[int, ...]) -> None:
 
 def _simulate(spec: SweepSpec, system: System, out: dict, local: tuple[int, ...]) -> None:
     assembled = assemble(system)
-    reference = reference_clock(system.reference_pendulum, system.gravity)
+    reference = assembled.reference_clock
     for s, phase in enumerate(spec.starts if spec.starts is not None else [None]):
         initial = None if phase is None else phase_start(
             assembled, reference, [0.0, phase] + [0.0] * (system.n_clocks - 2))

@@ -27,6 +27,7 @@ from functools import cached_property, lru_cache
 import numpy as np
 
 from .params import Pendulum, System
+from .reference import ReferenceClock, reference_clock
 
 
 @dataclass(frozen=True)
@@ -70,6 +71,11 @@ class AssembledSystem:
     reference: Pendulum
     gravity: float
     moving_support: bool
+
+    @cached_property
+    def reference_clock(self) -> ReferenceClock:
+        """The reference clock (Eqs. 3, 8, 9) of :attr:`reference`: every ratio's unit, computed once."""
+        return reference_clock(self.reference, self.gravity)
 
     @cached_property
     def state_matrix(self) -> np.ndarray:

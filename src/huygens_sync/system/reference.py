@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from ..system.params import Pendulum
+from .params import Pendulum
 
 
 def limit_cycle_speed(velocity_jump: float, sin_gamma: float) -> float:

@@ -1,6 +1,6 @@
 """``huygens-sync plot KIND`` and ``huygens-sync animate``: figures and animations to files.
 
-Registered on the application of :mod:`huygens_sync.cli`; the output format is chosen by the
+Registered on the application of :mod:`._common`; the output format is chosen by the
 output's suffix (PNG, SVG or PDF for figures; GIF, or MP4 where ffmpeg exists, for animations).
 """
 
@@ -11,7 +11,7 @@ from typing import Optional
 
 import typer
 
-from .cli import InvalidSystemError, _fail, _positive_option, _system_from, app
+from ._common import InvalidSystemError, _fail, _positive_option, _system_from, app
 
 FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 
@@ -52,10 +52,10 @@ def plot_command(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ._files import atomic_write
+    from .._files import atomic_write
 
     if kind == "sweep":
-        from .plot.sweep_maps import plot_sweep_file
+        from ..plot.sweep_maps import plot_sweep_file
 
         if input_file is None:
             _fail("--input: plot sweep needs the sweep store (--input STORE.zarr)")
@@ -67,7 +67,7 @@ def plot_command(
         _paper_figure(kind, system_file, preset_name, ax)
     else:
         run = _run_for(system_file, preset_name, input_file, periods)
-        from .plot import runs
+        from ..plot import runs
 
         if kind == "run":
             fig = runs.plot_run(run)
@@ -105,7 +105,7 @@ def animate_command(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
     """Animate the pendulums, cases and (magnified) support, with the phase difference."""
-    from ._progress import ProgressBar
+    from .._progress import ProgressBar
 
     if out.suffix.lower() not in (".gif", ".mp4"):
         _fail(f"--out: the suffix chooses the format and must be .gif or .mp4, got {out.name!r}")
@@ -115,7 +115,7 @@ def animate_command(
         if value is not None:
             _positive_option(name, value)
     run = _run_for(system_file, preset_name, input_file, periods, whole_trajectory=True)
-    from .plot.animation import animate
+    from ..plot.animation import animate
 
     try:
         with ProgressBar("animating", enabled=not quiet) as bar:
@@ -126,7 +126,7 @@ def animate_command(
 
 
 def _paper_figure(kind, system_file, preset_name, ax) -> None:
-    from .plot import paper
+    from ..plot import paper
 
     if kind == "fig3":
         system = None if system_file is None and preset_name is None else _system_from(system_file, preset_name)[0]
@@ -149,13 +149,13 @@ def _run_for(system_file, preset_name, input_file, periods, *, whole_trajectory:
     if input_file is not None:
         if system_file is not None or preset_name is not None:
             _fail("--input: give either a saved run or a system, not both")
-        from .plot.runs import run_from_netcdf
+        from ..plot.runs import run_from_netcdf
 
         try:
             return run_from_netcdf(input_file)
         except (OSError, ValueError, KeyError) as error:
             _fail(f"--input: {input_file} is not a huygens-sync run file ({error})")
-    from .simulate.run import simulate
+    from ..simulate.run import simulate
 
     system, label = _system_from(system_file, preset_name)
     # The whole run is sampled, at most MAX_SAMPLES states (fewer per period for long runs).

@@ -1,73 +1,20 @@
-"""The ``huygens-sync`` command: parse, call one function, print.
-
-Bad input (a system file that breaks a rule, an unknown preset) ends with one line on stderr
-naming the field and the rule, and exit status 2.
-"""
+"""``huygens-sync analyze``, ``simulate``, ``presets`` and ``reproduce``."""
 
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
-from typing import NoReturn, Optional
+from typing import Optional
 
 import typer
 
-from .analysis.analyze import analyze
-from .analysis.predict import PredictionThresholds
-from .report.text import format_analysis, format_comparisons, format_simulation
-from .system.config import load_system, system_to_toml
-from .system.params import InvalidSystemError, System, check_number
-from .system.presets import preset, preset_description, preset_names
-
-def _version(value: bool) -> None:
-    if value:
-        from . import __version__
-
-        typer.echo(f"huygens-sync {__version__}")
-        raise typer.Exit()
-
-
-app = typer.Typer(
-    help="Do coupled escapement-driven pendulum clocks synchronize? Senator (2006) and beyond.",
-    no_args_is_help=True, add_completion=False, pretty_exceptions_enable=False,
-)
-
-EXIT_BAD_INPUT = 2
-
-
-@app.callback()
-def _main(version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
-                                       help="Print the version and exit.")) -> None:
-    """Do coupled escapement-driven pendulum clocks synchronize? Senator (2006) and beyond."""
-
-
-def _fail(message: str) -> NoReturn:
-    typer.echo(f"huygens-sync: error: {message}", err=True)
-    raise typer.Exit(EXIT_BAD_INPUT)
-
-
-def _positive_option(name: str, value: float) -> float:
-    """A command-line number that must be finite and positive, or one line and status 2."""
-    try:
-        return check_number(name, value, minimum=0.0, strict=True)
-    except InvalidSystemError as error:
-        _fail(str(error))
-
-
-def _system_from(system_file: Optional[Path], preset_name: Optional[str]) -> tuple[System, str]:
-    """The system named on the command line, and a label for it."""
-    if (system_file is None) == (preset_name is None):
-        _fail("give either a SYSTEM file or --preset NAME (see 'huygens-sync presets')")
-    try:
-        if preset_name is not None:
-            return preset(preset_name), f"preset {preset_name}"
-        return load_system(system_file), str(system_file)
-    except InvalidSystemError as error:
-        _fail(f"{system_file}: {error}" if error.path else str(error))
-    except ValueError as error:
-        _fail(str(error))
-
+from ..analysis.analyze import analyze
+from ..analysis.predict import PredictionThresholds
+from ..report.text import format_analysis, format_comparisons, format_simulation
+from ..system.config import system_to_toml
+from ..system.params import InvalidSystemError
+from ..system.presets import preset_description, preset_names
+from ._common import _fail, _positive_option, _system_from, app
 
 @app.command("analyze")
 def analyze_command(
@@ -106,22 +53,35 @@ def simulate_command(
                                        help="Write the firing record and trajectory as netCDF."),
     start_mode: Optional[int] = typer.Option(None, "--start-mode", metavar="K",
                                              help="Start with velocities along undamped mode K (zero displacements)."),
-    energy: float = typer.Option(1.0, "--energy",
-                                 help="With --start-mode: energy per clock, in reference limit-cycle energies."),
+    energy: Optional[float] = typer.Option(None, "--energy",
+                                           help="With --start-mode: energy per clock, in reference limit-cycle "
+                                                "energies (default 1)."),
+    phase: Optional[list[float]] = typer.Option(None, "--phase", metavar="DEG",
+                                                help="Start every clock k ≥ 2 on the reference limit cycle DEG "
+                                                     "behind clock 1 (once for all, or once per clock k ≥ 2)."),
     window_fraction: float = typer.Option(0.1, "--window-fraction",
                                           help="Final fraction of the run the diagnostics average over."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
     """Simulate the full impulsive model exactly and say what happens: lock, phase, rate."""
-    from ._progress import ProgressBar
-    from .simulate.run import simulate, summary_json
+    from .._progress import ProgressBar
+    from ..simulate.run import simulate, summary_json
 
     system, label = _system_from(system_file, preset_name)
     if out is not None and not out.parent.is_dir():
         _fail(f"--out: directory {out.parent} does not exist")
+    if energy is not None and start_mode is None:
+        _fail("--energy: only goes with --start-mode")
+    if start_mode is not None and phase:
+        _fail("--phase: give either --start-mode or --phase, not both")
     try:
+        initial = None
+        if start_mode is not None:
+            from ..analysis.modes import mode_start
+
+            initial = mode_start(system, start_mode, energy=1.0 if energy is None else energy)
         with ProgressBar(f"simulating {periods:g} periods", enabled=not quiet) as bar:
-            run = simulate(system, periods=periods, start_mode=start_mode, energy=energy,
+            run = simulate(system, periods=periods, initial=initial, phases=phase or None,
                            window_fraction=window_fraction, progress=bar.callback)
     except InvalidSystemError as error:
         _fail(f"{label}: {error}")
@@ -169,9 +129,9 @@ def reproduce_command(
     """
     from collections import Counter
 
-    from .report.tables import all_comparisons
-    from .report.text import format_theory_vs_simulation
-    from .report.theory_vs_simulation import theory_vs_simulation
+    from ..report.tables import all_comparisons
+    from ..report.text import format_theory_vs_simulation
+    from ..report.theory_vs_simulation import theory_vs_simulation
 
     _positive_option("--periods", periods)
     if report and out.exists() and not out.is_dir():
@@ -185,7 +145,7 @@ def reproduce_command(
                    f"to the printed precision, {counts['erratum']} errata of the paper, {counts['MISS']} missed "
                    f"(--tables lists them)\n")
     if report:
-        from .report.report import write_report
+        from ..report.report import write_report
 
         say = (lambda message: None) if quiet else (lambda message: typer.echo(f"  {message} …", err=True))
         try:
@@ -199,29 +159,3 @@ def reproduce_command(
         typer.echo(format_theory_vs_simulation(theory_vs_simulation(periods=periods)))
     if counts["MISS"]:
         raise typer.Exit(1)
-
-
-from . import cli_figures, cli_sweep  # noqa: E402,F401  (register plot, animate and sweep on the app)
-
-
-def main() -> int:
-    """Console-script entry point: a usage error is one line on stderr too, with status 2."""
-    try:
-        code = app(prog_name="huygens-sync", standalone_mode=False)
-    except (typer.Abort, KeyboardInterrupt):
-        typer.echo("huygens-sync: interrupted", err=True)
-        return 130
-    except Exception as error:
-        # click's (or typer's vendored click's) usage errors: the same across their versions
-        if not (hasattr(error, "format_message") and hasattr(error, "exit_code")):
-            raise
-        if type(error).__name__ == "NoArgsIsHelpError":
-            typer.echo(error.ctx.get_help())
-            return 0
-        typer.echo(f"huygens-sync: error: {error.format_message()}", err=True)
-        return error.exit_code
-    return code or 0
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

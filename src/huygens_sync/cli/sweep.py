@@ -1,6 +1,6 @@
 """``huygens-sync sweep``: a parameter sweep into a resumable Zarr store.
 
-Registered on the application of :mod:`huygens_sync.cli`.
+Registered on the application of :mod:`._common`.
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from typing import Optional
 
 import typer
 
-from .cli import InvalidSystemError, _fail, app
+from ._common import InvalidSystemError, _fail, app
 
 
 @app.command("sweep")
@@ -25,9 +25,9 @@ def sweep_command(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
     """Analyze and simulate every point of a parameter grid; re-running resumes where it stopped."""
-    from ._progress import ProgressBar
-    from .sweep.runner import run_sweep
-    from .sweep.spec import load_sweep
+    from .._progress import ProgressBar
+    from ..sweep.runner import run_sweep
+    from ..sweep.spec import load_sweep
 
     if scheduler is not None and dask_local:
         _fail("--scheduler: give either --scheduler ADDRESS or --dask-local, not both")

@@ -1,0 +1,65 @@
+"""What every command shares: the application, the one-line error, reading the system.
+
+Bad input (a system file that breaks a rule, an unknown preset) ends with one line on stderr
+naming the field and the rule, and exit status 2.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import NoReturn, Optional
+
+import typer
+
+from ..system.config import load_system
+from ..system.params import InvalidSystemError, System, check_number
+from ..system.presets import preset
+
+
+def _version(value: bool) -> None:
+    if value:
+        from .. import __version__
+
+        typer.echo(f"huygens-sync {__version__}")
+        raise typer.Exit()
+
+
+app = typer.Typer(
+    help="Do coupled escapement-driven pendulum clocks synchronize? Senator (2006) and beyond.",
+    no_args_is_help=True, add_completion=False, pretty_exceptions_enable=False,
+)
+
+EXIT_BAD_INPUT = 2
+
+
+@app.callback()
+def _main(version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                       help="Print the version and exit.")) -> None:
+    """Do coupled escapement-driven pendulum clocks synchronize? Senator (2006) and beyond."""
+
+
+def _fail(message: str) -> NoReturn:
+    typer.echo(f"huygens-sync: error: {message}", err=True)
+    raise typer.Exit(EXIT_BAD_INPUT)
+
+
+def _positive_option(name: str, value: float) -> float:
+    """A command-line number that must be finite and positive, or one line and status 2."""
+    try:
+        return check_number(name, value, minimum=0.0, strict=True)
+    except InvalidSystemError as error:
+        _fail(str(error))
+
+
+def _system_from(system_file: Optional[Path], preset_name: Optional[str]) -> tuple[System, str]:
+    """The system named on the command line, and a label for it."""
+    if (system_file is None) == (preset_name is None):
+        _fail("give either a SYSTEM file or --preset NAME (see 'huygens-sync presets')")
+    try:
+        if preset_name is not None:
+            return preset(preset_name), f"preset {preset_name}"
+        return load_system(system_file), str(system_file)
+    except InvalidSystemError as error:
+        _fail(f"{system_file}: {error}" if error.path else str(error))
+    except ValueError as error:
+        _fail(str(error))
