@@ -20,13 +20,12 @@ every grid point is built through :func:`system_from_dict` and checked before an
 
 from __future__ import annotations
 
-import difflib
 import hashlib
 import json
 import math
 import os
 import tomllib
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -35,13 +34,13 @@ import numpy as np
 from ..system.config import (_reject_unknown, _require_table, load_system, read_toml, system_from_dict,
                              system_to_toml)
 from ..system.params import InvalidSystemError, System, check_number, check_whole
+from ..system.paths import parameter_paths as sweepable_parameters
+from ..system.paths import unknown_parameter as _unknown_parameter
 from ..system.presets import preset
 
 _TOP_KEYS = ("system", "preset", "description", "periods", "window_fraction", "axis", "starts")
 _AXIS_KEYS = ("parameter", "values", "factor")
 _RANGE_KEYS = ("start", "stop", "num", "scale")
-_SI_UNITS = {"mass": "kg", "length": "m", "alpha": "", "c_pivot": "N·s/m", "c_air": "N·s/m",
-             "impulse": "N·s", "offset": "m", "stiffness": "N/m", "damping": "N·s/m", "min_speed": "m/s"}
 SPEC_FORMAT = 1
 """Version of the :meth:`SweepSpec.to_dict` layout."""
 
@@ -210,24 +209,6 @@ def _base_system(data: dict, base_dir: Path) -> tuple[System, str]:
         raise InvalidSystemError("system", f"{data['system']}: {error}") from None
 
 
-def sweepable_parameters(system: System) -> dict[str, tuple[str, float]]:
-    """Every numeric parameter of ``system`` as dotted path → (units, value in SI)."""
-    found: dict[str, tuple[str, float]] = {"gravity": ("m/s²", system.gravity)}
-
-    def add(prefix: str, obj) -> None:
-        for f in fields(obj):
-            found[f"{prefix}.{f.name}"] = (_SI_UNITS[f.name], getattr(obj, f.name))
-
-    if system.support is not None:
-        add("support", system.support)
-    for number, clock in enumerate(system.clocks, start=1):
-        add(f"clock.{number}.pendulum", clock.pendulum)
-        if clock.case is not None:
-            add(f"clock.{number}.case", clock.case)
-        add(f"clock.{number}.escapement", clock.escapement)
-    return found
-
-
 def _axis(path: str, raw: Any, base: System, parameters: dict) -> Axis:
     _require_table(path, raw)
     _reject_unknown(path, raw, _AXIS_KEYS)
@@ -247,24 +228,6 @@ def _axis(path: str, raw: Any, base: System, parameters: dict) -> Axis:
                                                    f"gives 0: give values instead")
     factors = _numbers(f"{path}.factor", raw["factor"])
     return Axis(parameter, _frozen(base_value * factors), factors, units)
-
-
-def _unknown_parameter(parameter: str, base: System, parameters: dict) -> str:
-    parts = parameter.split(".")
-    if any(name.startswith(parameter + ".") for name in parameters):
-        return f"{parameter} is a table, not a number: name one of its fields"
-    if parts[0] in ("description", "initial") or parts[-1] == "name":
-        return f"{parameter} is not a numeric parameter" + (parts[0] == "initial") * " (sweep starts with [starts])"
-    parts += ["", ""]
-    number = int(parts[1]) if parts[0] == "clock" and parts[1].isdecimal() else None
-    if parts[0] == "support" and base.support is None:
-        return "no such field in the base system: the base system has a fixed support (no [support] table)"
-    if number is not None and not 1 <= number <= base.n_clocks:
-        return f"no such field in the base system: the base system has {base.n_clocks} clock(s)"
-    if number is not None and parts[2] == "case" and base.clocks[number - 1].case is None:
-        return f"no such field in the base system: clock {number} has no [clock.case] table"
-    hint = difflib.get_close_matches(parameter, list(parameters), n=1)
-    return "no such field in the base system" + (f" (did you mean '{hint[0]}'?)" if hint else "")
 
 
 def _numbers(path: str, raw: Any) -> np.ndarray:
