@@ -15,7 +15,8 @@ from ._warnings import HuygensSyncWarning
 from .analysis.analyze import Analysis, analyze
 from .analysis.modes import mode_start
 from .analysis.predict import Prediction, PredictionThresholds
-from .orbits import Census, LockedOrbit, OrbitError, find_orbit, locked_states
+from .orbits import (ArnoldTongue, Branch, Census, Continuation, LockedOrbit, OrbitError, arnold_tongue,
+                     continue_orbit, find_orbit, locked_states)
 from .simulate.diagnostics import Diagnostics, LockTolerances
 from .simulate.ensemble import simulate_ensemble
 from .simulate.run import Simulation, simulate
@@ -28,10 +29,10 @@ from .system.presets import preset, preset_names
 __version__ = "0.1.0"
 
 __all__ = [
-    "Analysis", "AssembledSystem", "Case", "CaseParameters", "Census", "Clock", "Diagnostics",
+    "Analysis", "ArnoldTongue", "AssembledSystem", "Branch", "Case", "CaseParameters", "Census", "Clock", "Continuation", "Diagnostics",
     "Escapement", "HuygensSyncWarning", "InitialState", "InvalidSystemError", "LockTolerances",
     "LockedOrbit", "OrbitError", "PaperParameters", "Pendulum", "Prediction",
-    "PredictionThresholds", "Simulation", "Support", "System", "analyze", "assemble", "find_orbit",
+    "PredictionThresholds", "Simulation", "Support", "System", "analyze", "arnold_tongue", "assemble", "continue_orbit", "find_orbit",
     "load_system", "locked_states", "mode_start", "preset", "preset_names", "simulate",
     "simulate_ensemble", "system_from_dict", "system_to_toml",
 ]

@@ -221,7 +221,7 @@ def newton(propagator: Propagator, z: np.ndarray, tau: float, *, tolerance: floa
         mismatch = (step.end - z) / scale
         residual = float(np.abs(mismatch).max())
         if residual <= tolerance and (polished or residual <= POLISHED):
-            return _locked_orbit(propagator, step, tau, residual)
+            return locked_orbit(propagator, step, tau, residual)
         polished = residual <= tolerance     # one more step: near-neutral directions amplify
         matrix = (step.jacobian * (1.0 / scale)[:, None] * scale[None, :]) - np.eye(len(z))
         if least_squares:
@@ -261,11 +261,11 @@ def onto_section(propagator: Propagator, z: np.ndarray) -> tuple[np.ndarray, flo
     state a time τ after clock 1's next upward crossing, τ)."""
     past = NUDGE * propagator.assembled.reference_clock.period
     probe = period_map(propagator, period_map(propagator, z, past, jacobian=False).end, past, jacobian=False)
-    tau = _widest_gap_middle(probe)
+    tau = widest_gap_middle(probe)
     return period_map(propagator, probe.start, tau, jacobian=False).end, tau
 
 
-def _widest_gap_middle(step: PeriodMap) -> float:
+def widest_gap_middle(step: PeriodMap) -> float:
     """τ in the middle of the widest gap between the firings of ``step``, measured from clock
     1's upward crossing (s)."""
     times = sorted({(f.time - step.crossing) % step.period for f in step.firings} | {0.0})
@@ -280,11 +280,11 @@ def _keep_clear(propagator: Propagator, step: PeriodMap, z: np.ndarray, tau: flo
     nearest = min(min(f.time, period - f.time) for f in step.firings)
     if nearest >= SECTION_CLEARANCE * period:
         return z, tau
-    new_tau = _widest_gap_middle(step)
+    new_tau = widest_gap_middle(step)
     return period_map(propagator, z, new_tau, jacobian=False).end, new_tau
 
 
-def _locked_orbit(propagator: Propagator, step: PeriodMap, tau: float, residual: float) -> LockedOrbit:
+def locked_orbit(propagator: Propagator, step: PeriodMap, tau: float, residual: float) -> LockedOrbit:
     system = propagator.system
     clocks = system.n_clocks
     period = step.period
