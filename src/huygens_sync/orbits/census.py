@@ -146,8 +146,9 @@ def locked_states(system: System, *, starts: int = 24, basins: int = 0, seed: in
     settle : float
         Reference periods of the short simulation before the second Newton run.
     basin_periods : float, optional
-        Length of each basin run; default 8 e-folding times of the slowest stable state plus
-        200 periods (at most 50 000).
+        Length of each basin run; default 8 e-folding times of the slowest state found
+        (stable or unstable: a start near an unstable state must first leave it) plus 200
+        periods, at most 50 000.
     progress : callable, optional
         Called as ``progress(done, total)`` over the basin runs.
     """
@@ -221,8 +222,9 @@ def _short_run_state(propagator: Propagator, raw) -> str:
 def _basins(census: Census, count: int, seed: int, periods: float | None, progress) -> Basins:
     system = census.system
     stable = [(k, o) for k, o in enumerate(census.orbits) if o.stable]
-    if periods is None:
-        slowest = max((o.efolding_periods for _, o in stable), default=100.0)
+    if periods is None:     # long enough to leave the unstable states and settle in a stable one
+        slowest = max((o.efolding_periods for o in census.orbits if math.isfinite(o.efolding_periods)),
+                      default=100.0)
         periods = min(8.0 * slowest + 200.0, 50_000.0)
     periods = check_number("basin_periods", periods, minimum=0.0, strict=True)
     rng = np.random.default_rng([seed, 1])

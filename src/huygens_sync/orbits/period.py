@@ -35,7 +35,7 @@ from functools import cached_property
 import numpy as np
 import scipy.linalg
 
-from ..simulate.engine import run_flow
+from ..simulate.engine import initial_sides, run_flow
 from ..simulate.flow import make_flow
 from ..simulate.run import COINCIDENCE
 from ..system.assemble import AssembledSystem, assemble
@@ -114,6 +114,39 @@ class Propagator:
                         peak_from=math.inf, sample_times=np.empty(0),
                         crossings_per_second=3.0 * self.assembled.n_clocks / self.assembled.reference_clock.period)
 
+    def crossings(self, z0: np.ndarray, t_end: float) -> tuple[np.ndarray, ...]:
+        """(time, clock, direction, fired) of every crossing of a run from z0 over ``t_end``
+        seconds: :meth:`run` without its records, calling the compiled loop straight into
+        buffers kept between calls (a return map runs a period at a time, thousands of times;
+        not for use from several threads at once)."""
+        from ..simulate import kernel
+
+        flow = self.flow
+        z = np.array(z0, dtype=np.float64)
+        side = initial_sides(flow, z)
+        clock = np.zeros(2)
+        counters = np.zeros(4, dtype=np.int64)
+        c_bufs, p_bufs, samples, no_samples = self._buffers
+        parts = []
+        while clock[0] < t_end:
+            kernel.advance(flow.matrix, flow.cell_maps, flow.cell, flow.taylor_order, flow.jumps,
+                           flow.pendulum_index, self.min_speed, self.window, math.inf, no_samples, z, side,
+                           clock, t_end, t_end, counters, *c_bufs, *p_bufs, samples)
+            k = int(counters[0])
+            parts.append((c_bufs[0][:k].copy(), c_bufs[1][:k].copy(), c_bufs[2][:k].copy(), c_bufs[5][:k].copy()))
+            counters[:3] = 0
+        if len(parts) == 1:
+            return parts[0]
+        return tuple(np.concatenate(column) for column in zip(*parts))
+
+    @cached_property
+    def _buffers(self):
+        capacity = 64 * self.assembled.n_clocks + 64
+        c_bufs = [np.empty(capacity, np.float64), np.empty(capacity, np.int32), np.empty(capacity, np.int8),
+                  np.empty(capacity, np.float64), np.empty(capacity, np.float64), np.empty(capacity, np.bool_)]
+        p_bufs = [np.empty(capacity, np.float64), np.empty(capacity, np.int32), np.empty(capacity, np.float64)]
+        return c_bufs, p_bufs, np.empty((1, 2 * self.assembled.size)), np.empty(0)
+
 
 @dataclass(frozen=True)
 class Firing:
@@ -162,37 +195,45 @@ class PeriodMap:
 
 def period_map(propagator: Propagator, z: np.ndarray, tau: float, *, jacobian: bool = True) -> PeriodMap:
     """G(z): run from ``z`` to clock 1's next upward crossing, then ``tau`` seconds on."""
-    firings_raw, t_c = _crossings_through(propagator, z, tau)
-    n2 = len(z)
-    p1 = propagator.assembled.pendulum_index[0]
+    rows, t_c = _crossings_through(propagator, z, tau)
+    size = len(z)
+    n = size // 2
+    index = propagator.assembled.pendulum_index
     A, jumps = propagator.matrix, propagator.jump_vectors
     T = t_c + tau
     state = np.array(z, dtype=float)
-    chain = np.eye(n2)
+    chain = np.eye(size) if jacobian else None
     gradient_tc = None
     t_prev = 0.0
     firings = []
     coincident = False
-    for group in _groups(firings_raw, propagator.window):
+    for group in _groups(rows, propagator.window):
         t = group[0][0]
         step = propagator.phi(t - t_prev)
         state = step @ state
-        chain = step @ chain if jacobian else chain
-        before = state.copy()
+        before = state
         members = [(clock, direction, fired) for _, clock, direction, fired in group]
         for clock, direction, fired in members:
             if fired:
                 state = state + direction * jumps[clock]
-        n = n2 // 2
         for clock, direction, fired in members:
-            index = n + propagator.assembled.pendulum_index[clock]
-            firings.append(Firing(t, clock, direction, fired, abs(before[index]), abs(state[index])))
+            firings.append(Firing(t, clock, direction, fired, abs(before[n + index[clock]]),
+                                  abs(state[n + index[clock]])))
         if jacobian:
-            salt, row = _group_saltation(A, jumps, before, members, propagator.assembled.pendulum_index,
-                                         section_clock_up=(t == t_c))
-            if row is not None:
-                gradient_tc = -(row @ chain)
-            chain = salt @ chain
+            chain = step @ chain
+            section = t == t_c
+            if len(members) == 1:                  # the common case, without forming S
+                clock, direction, fired = members[0]
+                p, speed = index[clock], before[n + index[clock]]
+                if section:
+                    gradient_tc = -chain[p] / speed
+                if fired:
+                    chain += np.outer(A @ (direction * jumps[clock]) / speed, chain[p])
+            else:
+                salt, row = _group_saltation(A, jumps, before, members, index, section_clock_up=section)
+                if row is not None:
+                    gradient_tc = -(row @ chain)
+                chain = salt @ chain
         coincident |= len(group) > 1
         t_prev = t
     step = propagator.phi(T - t_prev)
@@ -209,14 +250,12 @@ def _crossings_through(propagator: Propagator, z: np.ndarray, tau: float):
     period = propagator.assembled.reference_clock.period
     horizon = 1.25 * period + tau
     for _ in range(4):
-        raw = propagator.run(z, horizon)
-        record = raw.crossings
-        up = np.flatnonzero((record.clock == 0) & (record.direction > 0) & (record.time > 0.0))
-        if len(up) and record.time[up[0]] + tau <= horizon:
-            t_c = float(record.time[up[0]])
-            keep = record.time <= t_c + tau
-            rows = zip(record.time[keep].tolist(), record.clock[keep].tolist(),
-                       record.direction[keep].tolist(), record.fired[keep].tolist())
+        time, clock, direction, fired = propagator.crossings(z, horizon)
+        up = np.flatnonzero((clock == 0) & (direction > 0) & (time > 0.0))
+        if len(up) and time[up[0]] + tau <= horizon:
+            t_c = float(time[up[0]])
+            keep = int(np.searchsorted(time, t_c + tau, "right"))
+            rows = zip(time[:keep].tolist(), clock[:keep].tolist(), direction[:keep].tolist(), fired[:keep].tolist())
             return list(rows), t_c
         horizon *= 2.0
     raise OrbitError("clock 1 stopped", "no upward zero crossing within 10 reference periods")
