@@ -79,6 +79,11 @@ class LockedOrbit:
         firing orders (what central differences measure).
     residual : float
         max |G(z) − z| at convergence, in units of x_A and v_P.
+    min_speed_margin : float
+        Smallest (crossing speed − the escapement's ``min_speed``) over the firings, in units
+        of v_P (Sec. 7.2); inf when every escapement always fires.  Near 0 the orbit sits at
+        the threshold where a slightly slower crossing would not fire: the return map is
+        discontinuous there and the multipliers speak only for perturbations that keep it firing.
     """
 
     system: System = field(repr=False)
@@ -92,6 +97,7 @@ class LockedOrbit:
     multipliers: Multipliers = field(repr=False)
     coincident: bool = field(repr=False)
     residual: float = field(repr=False)
+    min_speed_margin: float = field(repr=False, default=math.inf)
 
     @property
     def spectral_radius(self) -> float:
@@ -151,6 +157,7 @@ class LockedOrbit:
             "lock_time_periods": None if lock is None else float(lock),
             "rate_seconds_per_day": float(self.rate_seconds_per_day),
             "coincident_firings": bool(self.coincident),
+            "min_speed_margin": _finite(self.min_speed_margin),
             "firings": [{"time_periods": f.time / self.period_s, "clock": f.clock + 1,
                          "direction": int(f.direction), "fired": bool(f.fired)} for f in self.firings],
             "units": {"period_s": "s", "phase_difference_deg": "degree", "rate_seconds_per_day": "s/day",
@@ -298,16 +305,23 @@ def locked_orbit(propagator: Propagator, step: PeriodMap, tau: float, residual: 
         odd = next(k for k in range(clocks) if counts[k] != 2 or ups[k] != 1)
         raise OrbitError("not a 1:1 lock", f"clock {odd + 1} crosses zero {counts[odd]} time(s) "
                                            f"per period of clock 1")
+    idle = next((f for f in firings if not f.fired), None)
+    if idle is not None:
+        raise OrbitError("a clock does not run", f"clock {idle.clock + 1} crosses zero below its escapement's "
+                                                 f"min_speed, so its escapement does not fire")
     reference = propagator.assembled.reference_clock
     multipliers = floquet_multipliers(step.monodromy, propagator.matrix @ step.start, propagator.scale,
                                       symmetric=symmetries(system))
     speeds = tuple(float(np.mean([f.speed_after for f in firings if f.clock == k and f.fired] or [math.nan]))
                    / reference.v_P for k in range(clocks))
+    thresholds = [c.escapement.min_speed for c in system.clocks]
+    margin = min((f.speed_before - thresholds[f.clock]) / reference.v_P for f in firings if thresholds[f.clock] > 0) \
+        if any(thresholds) else math.inf
     return LockedOrbit(
         system=system, period_s=period, frequency_ratio=2.0 * math.pi / period / reference.omega_n,
         phase_difference_deg=_phase_differences(firings, period, clocks), peak_speed_ratio=speeds,
         firings=firings, section_state=step.start, section_offset=tau, multipliers=multipliers,
-        coincident=step.coincident, residual=residual)
+        coincident=step.coincident, residual=residual, min_speed_margin=margin)
 
 
 def _phase_differences(firings: tuple[Firing, ...], period: float, clocks: int) -> tuple[float, ...]:
