@@ -6,6 +6,7 @@ import csv
 import sys
 
 from huygens_sync.cli import main
+from huygens_sync.report.locked_states import CASES as LOCKED_CASES
 from huygens_sync.report.report import TABLE_CASES
 from huygens_sync.report.tables import all_comparisons
 from huygens_sync.report.theory_vs_simulation import CASES, STARTS
@@ -33,6 +34,20 @@ def test_reproduce_writes_the_whole_report(monkeypatch, capsys, tmp_path):
         rows = list(csv.DictReader(handle))
     two_clock_cases = [c for c in CASES if c != "sliding-pivot"]
     assert len(rows) == 1 + len(STARTS) * len(two_clock_cases)
+    numeric = ["phase_difference_deg", "lock_time_periods", "rate_seconds_per_day", "steady_speed_1",
+               "constrained_speed_1"]
+    for row in rows:                     # numbers in numeric columns, empty where there is none
+        for column in numeric:
+            assert row[column] == "" or float(row[column]) == float(row[column]), (column, row[column])
+        assert row["verdict_agrees"] in ("true", "false", "")
+    assert all(rows[k]["steady_speed_2"] != "" for k in range(1, len(rows)))
+
+    with open(out / "tables" / "locked_states.csv", newline="", encoding="utf-8") as handle:
+        states = list(csv.DictReader(handle))
+    assert {row["case"] for row in states} == set(LOCKED_CASES)
+    assert "## Locked states" in report
+    for row in states:
+        assert row["stable"] in ("true", "false", "")
     assert [p.name for p in out.rglob(".*")] == []          # no temporary files left
 
 

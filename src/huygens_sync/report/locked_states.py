@@ -77,3 +77,24 @@ def as_table(states: list[CaseStates]) -> tuple[list[str], list[list[str]]]:
                           "-" if fraction is None else f"{fraction:.2f}", predicted, simulated])
             predicted = simulated = ""           # once per case
     return header, cells
+
+
+def as_records(states: list[CaseStates]) -> tuple[list[str], list[list]]:
+    """Header and cells for the CSV: one row per locked state (a row with empty values for a
+    case with none), numbers in numeric columns."""
+    clocks = max((s.census.system.n_clocks for s in states), default=2)
+    header = ["case", "state", *[f"phase_difference_deg_{k}" for k in range(2, clocks + 1)], "frequency_ratio",
+              "period_s", "spectral_radius", "stable", "efolding_periods", "lock_time_periods", "basin_fraction",
+              "rate_seconds_per_day", "predicted", "predicted_phase"]
+    cells = []
+    for entry in states:
+        if not entry.census.orbits:
+            cells.append([entry.case, "none found", *[""] * (len(header) - 4), entry.verdict, entry.predicted_phase])
+        for k, orbit in enumerate(entry.census.orbits):
+            fraction, lock = entry.census.basin_fraction(k), orbit.lock_time_periods
+            phases = list(orbit.phase_difference_deg) + [""] * (clocks - 1 - len(orbit.phase_difference_deg))
+            cells.append([entry.case, orbit.label, *phases, orbit.frequency_ratio, orbit.period_s,
+                          orbit.spectral_radius, "true" if orbit.stable else "false", orbit.efolding_periods,
+                          "" if lock is None else lock, "" if fraction is None else fraction,
+                          orbit.rate_seconds_per_day, entry.verdict, entry.predicted_phase])
+    return header, cells

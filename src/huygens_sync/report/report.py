@@ -7,6 +7,7 @@
     directory/figures/sync-<case>.png    one simulated run per table case (near in-phase start)
     directory/tables/paper_values.csv    every printed number beside its recomputation
     directory/tables/theory_vs_simulation.csv
+    directory/tables/locked_states.csv   every locked state of every case, with its stability
 
 Each file is written to a temporary name and renamed (:func:`atomic_write`), so an
 interrupted report leaves no half-written file behind.
@@ -24,8 +25,9 @@ from pathlib import Path
 from typing import Callable
 
 from .._files import atomic_write
+from . import locked_states
 from .tables import all_comparisons
-from .theory_vs_simulation import PERIODS, as_table, theory_vs_simulation
+from .theory_vs_simulation import PERIODS, as_records, as_table, theory_vs_simulation
 
 TABLE_CASES = ("table1-identical", "table1-sluggish", "table2-identical", "table2-sluggish",
                "table3-identical", "table3-sluggish")
@@ -72,7 +74,12 @@ def write_report(directory: str | os.PathLike, *, periods: float = PERIODS,
     say("simulating every table case")
     rows = theory_vs_simulation(periods=periods, trajectory_periods=periods)   # trajectories for the figures
     header, cells = as_table(rows)
-    written.append(_write_text(root / "tables" / "theory_vs_simulation.csv", _csv(header, cells)))
+    written.append(_write_text(root / "tables" / "theory_vs_simulation.csv", _csv(*as_records(rows))))
+
+    say("finding every locked state of every case")
+    states = locked_states.case_states(rows)
+    state_header, state_cells = locked_states.as_table(states)
+    written.append(_write_text(root / "tables" / "locked_states.csv", _csv(*locked_states.as_records(states))))
 
     figures = {
         "fig3": ("Fig. 3: fixed-pivot limit cycles", lambda ax: paper.fig3_limit_cycles(ax=ax)),
@@ -99,11 +106,12 @@ def write_report(directory: str | os.PathLike, *, periods: float = PERIODS,
         plt.close(fig)
 
     misses = sum(c.status == "MISS" for c in comparisons)
-    written.insert(0, _write_text(root / "report.md", _markdown(comparisons, header, cells, figures, periods)))
+    markdown = _markdown(comparisons, header, cells, figures, periods, (state_header, state_cells))
+    written.insert(0, _write_text(root / "report.md", markdown))
     return Report(directory=root, files=tuple(written), rows=tuple(rows), misses=misses)
 
 
-def _markdown(comparisons, header, cells, figures, periods) -> str:
+def _markdown(comparisons, header, cells, figures, periods, states) -> str:
     from .. import __version__
 
     counts = Counter(c.status for c in comparisons)
@@ -124,6 +132,17 @@ def _markdown(comparisons, header, cells, figures, periods) -> str:
               "paper's prediction along the predicted mode (Sec. 4.6).", "",
               "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(row) + " |" for row in cells]
+    state_header, state_cells = states
+    lines += ["", "## Locked states", "",
+              "Every synchronized state of each two-clock case, found exactly as a periodic orbit of the "
+              "full impulsive model (Newton's method on the return map, from 24 phase guesses with and "
+              "without a short simulation), with its Floquet spectral radius ρ (stable when below 1), "
+              "the e-folding time of its slowest perturbation, the lock time that implies from a 90° "
+              "error, and the fraction of 24 seeded random starts that lock into it; beside them the "
+              "theory's verdict and what the runs above did. All values: "
+              "[tables/locked_states.csv](tables/locked_states.csv).", "",
+              "| " + " | ".join(state_header) + " |", "|" + "---|" * len(state_header)]
+    lines += ["| " + " | ".join(row) + " |" for row in state_cells]
     lines += ["", "## The paper's figures, recomputed", ""]
     for name, (title, _) in figures.items():
         lines += [f"### {title}", "", f"![{title}](figures/{name}.png)", ""]

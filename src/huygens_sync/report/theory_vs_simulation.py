@@ -121,3 +121,20 @@ def as_table(rows: list[TheoryVsSimulation]) -> tuple[list[str], list[list[str]]
               optional(r.lock_time_periods, ".0f"), speeds(r.speeds), optional(r.rate_seconds_per_day, "+.1f"),
               answer[r.agrees], answer[r.phase_as_predicted]] for r in rows]
     return header, cells
+
+
+def as_records(rows: list[TheoryVsSimulation]) -> tuple[list[str], list[list]]:
+    """Header and cells for the CSV: numbers in numeric columns (one per clock for speeds),
+    empty where there is no value, and true/false for the agreement checks."""
+    clocks = max((len(r.speeds) for r in rows), default=0)
+    header = ["case", "start", "predicted", "predicted_mode", "predicted_phase",
+              *[f"constrained_speed_{k}" for k in range(1, clocks + 1)], "simulated", "phase_difference_deg",
+              "lock_time_periods", *[f"steady_speed_{k}" for k in range(1, clocks + 1)],
+              "rate_seconds_per_day", "verdict_agrees", "phase_as_predicted"]
+    blank = lambda value: "" if value is None else value
+    padded = lambda values: [blank(v) for v in (list(values or ()) + [None] * clocks)[:clocks]]
+    flag = {True: "true", False: "false", None: ""}
+    cells = [[r.case, r.start, r.verdict, blank(r.predicted_mode), r.predicted_phase, *padded(r.predicted_speeds),
+              r.state, blank(r.phase_difference_deg), blank(r.lock_time_periods), *padded(r.speeds),
+              blank(r.rate_seconds_per_day), flag[r.agrees], flag[r.phase_as_predicted]] for r in rows]
+    return header, cells
