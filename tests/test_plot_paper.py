@@ -216,3 +216,29 @@ def test_firing_direction_follows_the_mode_pendulum_signs():
     for mode in (1, 2, 3):
         expected = sum(s * k for s, k in zip(signs[:, mode - 1], kicks) if s)
         np.testing.assert_allclose(paper.firing_direction(a, mode), expected, rtol=1e-12)
+
+
+def test_fig3_legend_sits_off_the_curves(ax):
+    """The legend is placed outside the axes (to their right), so it covers no curve."""
+    paper.fig3_limit_cycles(ax=ax)
+    ax.figure.canvas.draw()
+    legend_box = ax.get_legend().get_window_extent()
+    axes_box = ax.get_window_extent()
+    assert legend_box.x0 >= axes_box.x1
+
+
+def test_fig4_is_not_a_flat_strip_and_says_how_it_is_stretched(ax, sliding):
+    """The ordinate is stretched by a round factor so the drawing is not squashed, and the label
+    gives the factor; the ticks stay the true values (the data are not rescaled)."""
+    paper.fig4_velocity_plane(sliding, ax=ax)
+    stretch = ax.get_aspect()
+    assert stretch in (1.0, 2.0, 5.0, 10.0, 20.0, 50.0)
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    assert 0.4 <= stretch * (y1 - y0) / (x1 - x0) <= 1.5
+    assert stretch == 1.0 or f"stretched ×{stretch:g}" in ax.get_ylabel()
+    np.testing.assert_allclose(_line(ax, "modal vector x(1)")[1], sliding.modes.vectors[:, 0], rtol=1e-12)
+
+
+def test_fig6_label_matches_its_stretch(ax, sliding, run):
+    paper.fig6_steady_state(sliding, simulation=run, ax=ax)
+    assert "stretched ×32" in ax.get_ylabel() and ax.get_aspect() == 32

@@ -101,7 +101,7 @@ def fig3_limit_cycles(pendulum_or_system: Pendulum | System | None = None, *, si
         ax.plot(ref.omega_n * x / ref.v_P, xdot / ref.v_P, style, color=color, lw=1.2, label=label)
     ax.set(xlabel="ω_n x / v_P  (v_P of each sin γ, Eq. 8)", ylabel="ẋ / v_P",
            title="Fig. 3: fixed-pivot clock limit cycles", aspect="equal")
-    ax.legend(loc="center", fontsize="small")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small")   # off the curves
     return ax
 
 
@@ -210,7 +210,9 @@ def fig4_velocity_plane(system: System | Analysis, *, coordinates=None, modes=No
     corners = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1], [1, 1]]) @ np.array(tips) / math.sqrt(2.0)
     ax.plot(corners[:, 0], corners[:, 1], "-", color="0.6", lw=0.8, label="bounding parallelogram")
     _arrow(ax, velocity_change_arrow(analysis, (i, j), numbers), "k", 0.8, "Δẋ, negative crossing (scaled)")
-    _finish(ax, analysis, i, j, "(ω_n x_A)", "Fig. 4: modified velocity plane", aspect="equal")
+    stretch = _stretch(corners[:, 0], corners[:, 1])
+    _finish(ax, analysis, i, j, "(ω_n x_A)", "Fig. 4: modified velocity plane", aspect=stretch,
+            note="" if stretch == 1 else f"  (axis stretched ×{stretch:g})")
     return ax
 
 
@@ -291,7 +293,7 @@ def fig6_steady_state(system: System | Analysis, *, periods: float = 300, magnif
     half = 1.08 * max(reach[0], magnify * reach[1])
     ax.set(xlim=(-half, half), ylim=(-half / magnify, half / magnify))
     _finish(ax, analysis, i, j, "v_P", "Fig. 6: calculated and constrained trajectories", aspect=magnify,
-            note=f"  (magnified ×{magnify:g})", legend={"loc": "best"})
+            note=f"  (axis stretched ×{magnify:g})", legend={"loc": "best"})
     return ax
 
 
@@ -355,6 +357,19 @@ def _finish(ax, analysis: Analysis, i: int, j: int, unit: str, title: str, *, as
 
 
 _SUBSCRIPT = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
+
+STRETCH_TARGET = 0.8
+"""A velocity plane whose ordinate spans less than this fraction of its abscissa is drawn with
+the ordinate stretched by a round factor, so that the figure is not a flat strip."""
+
+
+def _stretch(x, y) -> float:
+    """The round factor (1, 2 or 5 × 10ⁿ, at least 1) nearest to making y's span STRETCH_TARGET of x's."""
+    ratio = STRETCH_TARGET * np.ptp(x) / max(np.ptp(y), 1e-300)
+    if ratio <= 1.0:
+        return 1.0
+    decade = 10.0 ** math.floor(math.log10(ratio))
+    return min((f * decade for f in (1.0, 2.0, 5.0, 10.0)), key=lambda f: abs(math.log(f / ratio)))
 
 
 def _arrow(ax, tip, color, width, label) -> None:
