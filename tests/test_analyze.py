@@ -20,7 +20,7 @@ def test_to_dict_is_strict_json_with_the_contract_keys(name):
     for number, mode in enumerate(data["modes"], start=1):
         assert mode["number"] == number
         assert set(mode["vector"]) == set(data["coordinates"])
-        assert set(mode) >= {"frequency_ratio", "clocklike", "pendulum_phase", "decay_rate_ratio",
+        assert set(mode) >= {"frequency_ratio", "clocklike", "rigid_body", "pendulum_phase", "decay_rate_ratio",
                              "damped_frequency_ratio", "velocity_change", "constrained_velocity"}
     assert set(data["prediction"]) >= {"verdict", "mode", "pendulum_phase", "decay_rate_ratio",
                                        "speed_ratio", "min_pendulum_speed", "reason"}

@@ -73,6 +73,7 @@ class Analysis:
                 "number": k + 1,
                 "frequency_ratio": float(self.modes.frequency_ratios[k]),
                 "clocklike": self.modes.clocklike[k],
+                "rigid_body": self.modes.rigid_body[k],
                 "pendulum_phase": self.modes.pendulum_phase[k],
                 "vector": _keyed(names, self.modes.scaled[:, k]),
                 "decay_rate_ratio": float(self.damped.decay_ratios[k]),
@@ -117,6 +118,7 @@ def analyze(system: System, *, thresholds: PredictionThresholds = PredictionThre
     prediction = predict(decay_ratios=damped.decay_ratios, clocklike=modes.clocklike,
                          pendulum_phase=modes.pendulum_phase,
                          pendulum_speeds=[c.pendulum_speeds(assembled) for c in constrained],
+                         rigid_body=modes.rigid_body,
                          thresholds=thresholds)
     return Analysis(system=system, assembled=assembled,
                     reference=assembled.reference_clock,

@@ -12,6 +12,12 @@ potential energy, ``xᵀ K_pend x / xᵀ K x``, are the clocklike ones, one per 
 the share of ``Σ x_i²`` this is not fooled by a light case swaying under a pendulum that stays
 put, where ``x_i`` is large only because it is measured relative to the case; unlike a share
 of kinetic energy it is not fooled by a light support carried along by the pendulums.)
+
+A free support (stiffness 0) adds a *rigid-body mode*: the board translating with every
+clock aboard, of zero frequency.  No spring or weight holds y (K has a zero column there,
+and is positive definite on the other coordinates), so the mode is exactly y alone.  It
+stores no potential energy, so it is never clocklike, and no escapement excites it (the
+impulses are internal: momentum is kept).
 """
 
 from __future__ import annotations
@@ -44,15 +50,19 @@ class UndampedModes:
         Column k is mode k+1, unit-normalised (x′M_x x = 1).
     clocklike : tuple of bool
         Whether each mode is clocklike.
+    rigid_body : tuple of bool
+        Whether each mode is a rigid-body mode (a free support's translation, frequency 0).
     pendulum_phase : tuple of str
         ``same`` (all pendulums in phase), ``opposite`` (two pendulums in opposition),
-        ``mixed`` (any other pattern) or ``single`` (one clock).
+        ``mixed`` (any other pattern), ``single`` (one clock) or ``none`` (a rigid-body
+        mode, which leaves the pendulums at rest in their cases).
     n_clocks : int
     """
 
     frequency_ratios: np.ndarray
     vectors: np.ndarray
     clocklike: tuple[bool, ...]
+    rigid_body: tuple[bool, ...]
     pendulum_phase: tuple[str, ...]
     n_clocks: int
 
@@ -67,20 +77,29 @@ def undamped_modes(assembled: AssembledSystem) -> UndampedModes:
     mass, _, stiffness, _ = assembled.dimensionless()
     eigenvalues, vectors = scipy.linalg.eigh(stiffness, mass, check_finite=False)   # assembled: finite
     vectors = _canonical_degenerate(eigenvalues, vectors, mass)
+    free = free_coordinates(assembled)
+    rigid = np.arange(len(eigenvalues)) < len(free)    # ascending: their ω² = 0 (to round-off) come first
+    eigenvalues[rigid] = 0.0
+    vectors[:, rigid] = np.eye(len(eigenvalues))[:, free] / np.sqrt(mass[free, free])
     vectors = _first_positive(vectors)
     pendulums = vectors[list(assembled.pendulum_index), :]
     pendulum_energy = np.sum(vectors * (assembled.pendulum_stiffness @ vectors), axis=0)
     total_energy = np.sum(vectors * (assembled.stiffness @ vectors), axis=0)
-    share = np.divide(pendulum_energy, total_energy, out=np.zeros_like(total_energy),
-                      where=total_energy > 0)   # a free support's rigid-body mode has none
+    share = np.divide(pendulum_energy, total_energy, out=np.full_like(total_energy, -1.0), where=~rigid)
     clocklike_set = set(np.argsort(-share, kind="stable")[: assembled.n_clocks])
     return UndampedModes(
         frequency_ratios=np.sqrt(np.clip(eigenvalues, 0.0, None)),
         vectors=vectors,
         clocklike=tuple(k in clocklike_set for k in range(len(eigenvalues))),
+        rigid_body=tuple(bool(r) for r in rigid),
         pendulum_phase=tuple(pendulum_phase(column) for column in pendulums.T.tolist()),
         n_clocks=assembled.n_clocks,
     )
+
+
+def free_coordinates(assembled: AssembledSystem) -> np.ndarray:
+    """Indices of the coordinates no spring or weight holds (a free support's ``y``)."""
+    return np.flatnonzero(~assembled.stiffness.any(axis=0))
 
 
 def mode_start(system: System, mode: int, *, energy: float = 1.0) -> np.ndarray:
@@ -102,8 +121,10 @@ def mode_start(system: System, mode: int, *, energy: float = 1.0) -> np.ndarray:
 
 
 def pendulum_phase(components) -> str:
-    """``same``, ``opposite``, ``mixed`` or ``single`` for a mode's pendulum components."""
+    """``same``, ``opposite``, ``mixed``, ``single`` or ``none`` for a mode's pendulum components."""
     values = [float(c) for c in components]      # a handful: plain floats are quickest
+    if not any(values):
+        return "none"
     if len(values) == 1:
         return "single"
     threshold = ZERO_COMPONENT * max(abs(v) for v in values)

@@ -5,7 +5,9 @@ Senator's argument, made into a rule:
 1. Friction: the clocklike mode with the smallest damped decay rate is the *favoured* mode;
    the decay-rate ratio is its decay rate over the smallest of all other modes'.  "A
    necessary condition for synchronization to be predicted is that one modal decay rate be
-   significantly less than all others" (Sec. 7.1).
+   significantly less than all others" (Sec. 7.1).  A rigid-body mode (a free support's
+   translation) is not one of them: no escapement excites it and its displacement never
+   decays, whatever its friction.
 2. Escapement: the speed ratio is the favoured mode's mean constrained pendulum speed over
    the largest mean of the other clocklike modes (Sec. 4.6 constrained systems).
 3. Restart: the smallest constrained pendulum speed in the favoured mode must stay clear of
@@ -86,7 +88,7 @@ class Prediction:
 
 
 def predict(*, decay_ratios: np.ndarray, clocklike: tuple[bool, ...], pendulum_phase: tuple[str, ...],
-            pendulum_speeds: list[np.ndarray | None],
+            pendulum_speeds: list[np.ndarray | None], rigid_body: tuple[bool, ...] = (),
             thresholds: PredictionThresholds = PredictionThresholds()) -> Prediction:
     """Apply the rule of the module docstring.
 
@@ -98,11 +100,15 @@ def predict(*, decay_ratios: np.ndarray, clocklike: tuple[bool, ...], pendulum_p
         Per mode, from :class:`~huygens_sync.analysis.modes.UndampedModes`.
     pendulum_speeds : list
         Per mode, constrained pendulum speeds (units of v_P) or None without a limit cycle.
+    rigid_body : tuple of bool, optional
+        Per mode, whether it is a rigid-body mode, left out of the decay-rate ratio (default:
+        none is).
     thresholds : PredictionThresholds
     """
     clock_modes = [k for k, is_clock in enumerate(clocklike) if is_clock]
     favoured = min(clock_modes, key=lambda k: decay_ratios[k])
-    others = [decay_ratios[k] for k in range(len(decay_ratios)) if k != favoured]
+    rigid = set(np.flatnonzero(rigid_body))
+    others = [decay_ratios[k] for k in range(len(decay_ratios)) if k != favoured and k not in rigid]
     decay_ratio = float(decay_ratios[favoured] / min(others)) if others else None
     speeds = [None if v is None else [float(x) for x in v] for v in pendulum_speeds]   # a few floats
     mean_speed = {k: sum(speeds[k]) / len(speeds[k]) if speeds[k] is not None else 0.0 for k in clock_modes}

@@ -21,7 +21,8 @@ def _vector(values) -> str:
 def format_analysis(analysis: Analysis, label: str) -> str:
     """The analysis as readable tables (what ``huygens-sync analyze`` prints)."""
     system, ref, names = analysis.system, analysis.reference, analysis.coordinates
-    support = "a sliding support" if system.support is not None else "a fixed support"
+    support = ("a fixed support" if system.support is None else
+               "a free support (no spring)" if system.support.stiffness == 0 else "a sliding support")
     cases = sum(c.case is not None for c in system.clocks)
     lines = [f"{label}: {system.n_clocks} clock(s), {cases} in pivoted cases, on {support}",
              f"coordinates {{{', '.join(names)}}}", "",
@@ -35,11 +36,15 @@ def format_analysis(analysis: Analysis, label: str) -> str:
     rows = []
     for k in range(len(names)):
         rows.append([str(k + 1), f"{modes.frequency_ratios[k]:.6f}",
-                     "clocklike" if modes.clocklike[k] else "support/case",
-                     modes.pendulum_phase[k], f"{damped.decay_ratios[k]:.4f}" + (" (overdamped)" if damped.overdamped[k] else ""),
+                     _kind(modes, k), modes.pendulum_phase[k],
+                     f"{damped.decay_ratios[k]:.4f}" + (" (overdamped)" if damped.overdamped[k] else ""),
                      _vector(modes.scaled[:, k])])
     lines += ["Modes (vectors normalised x'M_x x = N clocks; Eq. 12) and damped decay rates (Sec. 4.5)",
-              *_table(["mode", "ω/ω_n", "kind", "pendulums", "ω_decay/ω_decay,pend", "vector"], rows), ""]
+              *_table(["mode", "ω/ω_n", "kind", "pendulums", "ω_decay/ω_decay,pend", "vector"], rows)]
+    if any(modes.rigid_body):
+        lines += ["  rigid body: the free support's translation.  No escapement excites it, its displacement",
+                  "  never decays (its velocity decays at the rate shown), and the prediction leaves it out."]
+    lines.append("")
 
     changes = analysis.velocity_changes
     pendulums = [names[i] for i in analysis.assembled.pendulum_index]
@@ -70,6 +75,10 @@ def format_analysis(analysis: Analysis, label: str) -> str:
               f"   smallest constrained pendulum speed {ratio(p.min_pendulum_speed)} v_P",
               f"  {p.reason}."]
     return "\n".join(lines)
+
+
+def _kind(modes, k: int) -> str:
+    return "clocklike" if modes.clocklike[k] else "rigid body" if modes.rigid_body[k] else "support/case"
 
 
 def format_comparisons(comparisons: list[Comparison]) -> str:
