@@ -195,3 +195,25 @@ def test_a_sweep_down_to_a_free_support(tmp_path):
         assert float(ds.decay_rate_ratio[i]) == prediction.decay_rate_ratio
         assert int(ds.predicted_mode[i]) == prediction.mode
 
+
+def test_fig5_of_a_frictionless_board_draws_finite_motions_of_two_clocklike_modes():
+    """By default Fig. 5 pairs the favoured mode with the slowest other mode; on a frictionless
+    board that is the rigid-body mode (decay 0), which has no damped motion to draw."""
+    matplotlib = pytest.importorskip("matplotlib")
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from huygens_sync.plot import paper
+
+    analysis = analyze_strictly(SYSTEMS["frictionless-board"]())
+    rigid = analysis.modes.rigid_body.index(True)
+    assert analysis.damped.decay_ratios[rigid] == 0.0
+    fig, ax = plt.subplots()
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            paper.fig5_damped_modes(analysis, ax=ax)
+        assert ax.lines and all(np.isfinite(line.get_xydata()).all() for line in ax.lines)
+        with pytest.raises(ValueError, match="rigid-body mode of a frictionless support"):
+            paper.fig5_damped_modes(analysis, modes=(rigid + 1, analysis.prediction.mode), ax=ax)
+    finally:
+        plt.close(fig)

@@ -13,8 +13,8 @@ draws comes from the pure helpers beside it, which return arrays.  Units:
 A system with more than two coordinates is shown projected on two (``coordinates``: default
 the first pendulum and the support, or the first two pendulums when both modes shown are
 clocklike); Figs. 4-5 show two of its modes (``modes``, 1-based: default the favoured
-clocklike mode and the other mode that decays slowest).  Every motion is computed in all
-coordinates and projected afterwards.
+clocklike mode and the other mode that decays slowest, a free support's rigid-body mode only
+if there is no other).  Every motion is computed in all coordinates and projected afterwards.
 """
 
 from __future__ import annotations
@@ -150,6 +150,9 @@ def damped_modal_motions(analysis: Analysis, modes=None, *, points_per_period: i
         cos, sin = np.linalg.eigh([[re @ mass @ re, -re @ mass @ im], [-re @ mass @ im, im @ mass @ im]])[1][:, -1]
         z = cos * psi.real - sin * psi.imag
         energy = 0.5 * (z[n:] @ mass @ z[n:] + z[:n] @ stiffness @ z[:n])
+        if not energy > 0:
+            raise ValueError(f"mode {k + 1} is the rigid-body mode of a frictionless support: "
+                             f"it has no damped motion to draw")
         starts.append(z / math.sqrt(2.0 * energy) * (1.0 if analysis.modes.vectors[:, k] @ mass @ z[n:] >= 0 else -1.0))
     starts.append((starts[0] + starts[1]) / math.sqrt(2.0))
     end = 5.0 / (ref.sin_gamma * max(analysis.damped.decay_ratios[k] for k in pair))
@@ -337,7 +340,8 @@ def _modes(analysis: Analysis, modes) -> tuple[int, int]:
         raise ValueError("this figure needs a system with at least two modes")
     if modes is None:
         favoured = analysis.prediction.mode - 1
-        rival = min((k for k in range(count) if k != favoured), key=lambda k: analysis.damped.decay_ratios[k])
+        rival = min((k for k in range(count) if k != favoured),     # a rigid-body mode only if nothing else
+                    key=lambda k: (analysis.modes.rigid_body[k], analysis.damped.decay_ratios[k]))
         return tuple(sorted((favoured, rival)))
     pair = tuple(int(k) - 1 for k in modes)
     if len(pair) != 2 or pair[0] == pair[1] or not all(0 <= k < count for k in pair):
