@@ -145,3 +145,20 @@ def test_phase_readout_interpolates_the_crossings(run):
     np.testing.assert_allclose(animation.phase_readout(run, inside)[:, 0],
                                wrap_degrees(np.interp(inside, t, d)))
     assert np.isnan(animation.phase_readout(run, np.array([t[0] - 1e-3]))[0, 0])
+
+
+def test_the_title_says_when_the_animation_is_stroboscopic():
+    """Frames a period or more apart make the swing look slow: the title says so, with the
+    frame spacing; a densely framed short run says nothing of a stroboscope."""
+    import matplotlib.pyplot as plt
+
+    long_run = hs.simulate(hs.preset("table1-identical"), periods=300, samples_per_period=20, trajectory_periods=300)
+    for run_, seconds, expect in ((long_run, 5.0, True), (long_run, 600.0, False)):
+        rows = frame_indices(len(run_.samples), 25, seconds, 20.0)
+        figure, _, _ = animation._scene(run_, rows, 1.0, 1.0, 25, SMALL["figsize"], SMALL["dpi"])
+        title = figure._suptitle.get_text()
+        assert ("stroboscopic" in title) is expect, title
+        if expect:
+            spacing = (rows[1] - rows[0]) / 20.0
+            assert f"one frame every {spacing:.3g} periods" in title
+        plt.close(figure)

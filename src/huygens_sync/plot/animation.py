@@ -28,6 +28,10 @@ DEFAULT_SECONDS = 30.0
 """The longest animation made when ``seconds`` is not given, s."""
 
 
+STROBOSCOPIC_FROM = 0.75
+"""Frames this many periods apart (or more) show the swing stroboscopically, and the title says so."""
+
+
 # Pure helpers --------------------------------------------------------------------------------
 
 def frame_indices(n_samples: int, fps: float, seconds: float, samples_per_period: float | None = None, *,
@@ -327,9 +331,11 @@ def _scene(run, rows: np.ndarray, magnification: float, swing: float, fps: float
         rods.append(scene_ax.plot([], [], color=f"C{k}", lw=2)[0])
         bobs.append(scene_ax.add_patch(Circle((0, 0), 0.07 * depth, color=f"C{k}", zorder=3)))
     readout = scene_ax.set_title(" ", loc="left", family="monospace", fontsize=9)
-    compression = (times[1] - times[0]) * fps / period if len(times) > 1 else 0.0
-    figure.suptitle(f"support motion ×{magnification:.3g}" + (f", angles ×{swing:.3g}" if swing != 1 else "")
-                    + f"; {compression:.3g} periods per second", fontsize=8, color="0.4")
+    step = (times[1] - times[0]) / period if len(times) > 1 else 0.0
+    strobe = (f"stroboscopic: one frame every {step:.3g} periods, so the swing seems slow; "
+              if step >= STROBOSCOPIC_FROM else "")
+    figure.suptitle(strobe + f"support motion ×{magnification:.3g}" + (f", angles ×{swing:.3g}" if swing != 1 else "")
+                    + f"; {step * fps:.3g} periods per second", fontsize=8, color="0.4")
 
     if two:
         traced = []
