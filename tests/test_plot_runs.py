@@ -55,14 +55,18 @@ def test_phase_difference_is_the_wrapped_diagnostic_with_the_lock_marked(run, ax
     assert runs.plot_phase_difference(run, ax=ax) is ax
     t, d = phase_difference(run.crossings, 1)
     x, y = line_data(ax)
-    _, _, index = runs.break_at_wraps(t / run.reference.period, d)
-    np.testing.assert_array_equal(y[index], wrap_degrees(d))
+    _, _, index = runs.break_at_wraps(t / run.reference.period, d, 180.0)
+    np.testing.assert_array_equal(y[index], wrap_degrees(d - 180.0) + 180.0)
     np.testing.assert_array_equal(x[index], t / run.reference.period)
     finite = np.isfinite(y)
-    assert np.all(y[finite] > -180.0 - 1e-9) and np.all(y[finite] <= 180.0)
+    # an anti-phase lock is drawn about 180°, in (0, 360]: one unbroken line once locked
+    assert np.all(y[finite] > -1e-9) and np.all(y[finite] <= 360.0) and 180 in ax.get_yticks()
     jumps = np.abs(np.diff(y))
     assert np.nanmax(jumps) < 60.0, "no vertical jumps: the line breaks where it wraps"
-    assert np.count_nonzero(~finite) > 0                        # it does wrap, in anti-phase
+    late = d[int(0.75 * len(d)):]
+    assert runs.wraps(late, 180.0) == 0 < runs.wraps(late, 0.0)   # about ±180° it would be dashes
+    locked = x[index] >= run.diagnostics.sync.lock_time / run.reference.period
+    assert np.all(np.isfinite(y[index[0] + np.flatnonzero(locked)[0]:]))
     lock = run.diagnostics.sync.lock_time / run.reference.period
     assert line_data(ax, 1)[0][0] == pytest.approx(lock)
     labels = [text.get_text() for text in ax.get_legend().get_texts()]

@@ -130,20 +130,21 @@ def phase_difference_series(run) -> list[tuple[np.ndarray, np.ndarray, np.ndarra
     return [(t / run.reference.period, d, wrap_degrees(d)) for t, d in series]
 
 
-def break_at_wraps(x, unwrapped) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def break_at_wraps(x, unwrapped, centre: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A line through the wrapped angles with no vertical jumps where they wrap.
 
-    Where consecutive points lie on different branches (one passes ±180°), the line runs on
-    to the edge (interpolated), breaks (a NaN) and resumes from the opposite edge.
+    The angles are wrapped into (centre − 180°, centre + 180°].  Where consecutive points lie
+    on different branches (one passes an edge), the line runs on to the edge (interpolated),
+    breaks (a NaN) and resumes from the opposite edge.
 
     Returns
     -------
     x_line, y_line : ndarray
-        The line's data, y in (−180, 180] degrees with NaN breaks.
+        The line's data, y in (centre − 180, centre + 180] degrees with NaN breaks.
     index : ndarray of int
-        Where each input point sits in the line: ``y_line[index] == wrap_degrees(unwrapped)``.
+        Where each input point sits in the line: ``y_line[index] == wrap_degrees(unwrapped − centre) + centre``.
     """
-    x, d = np.asarray(x, dtype=float), np.asarray(unwrapped, dtype=float)
+    x, d = np.asarray(x, dtype=float), np.asarray(unwrapped, dtype=float) - centre
     w = wrap_degrees(d)
     branch = np.round((d - w) / 360.0)
     wraps = np.flatnonzero(np.diff(branch) != 0)
@@ -157,7 +158,24 @@ def break_at_wraps(x, unwrapped) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     x_line[at + 1], y_line[at + 1] = crossing, edge
     x_line[at + 2] = crossing                       # y stays NaN: the break
     x_line[at + 3], y_line[at + 3] = crossing, -edge
-    return x_line, y_line, index
+    return x_line, y_line + centre, index
+
+
+def wraps(unwrapped, centre: float = 0.0) -> int:
+    """How often the angles cross an edge of (centre − 180°, centre + 180°]."""
+    d = np.asarray(unwrapped, dtype=float) - centre
+    return int(np.count_nonzero(np.diff(np.round((d - wrap_degrees(d)) / 360.0))))
+
+
+def display_centre(series, tail: float = 0.25) -> float:
+    """0° or 180°: the centre of the displayed interval that breaks the lines least over the
+    last ``tail`` of the run (then over all of it), so that an anti-phase lock jittering about
+    ±180° is drawn as one line about 180°."""
+    def breaks(centre: float) -> tuple[int, int]:
+        late = sum(wraps(d[int((1.0 - tail) * len(d)):], centre) for _, d, _ in series)
+        return late, sum(wraps(d, centre) for _, d, _ in series)
+
+    return min((0.0, 180.0), key=breaks)
 
 
 def speed_series(run) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -219,15 +237,18 @@ def _note(ax, text: str) -> None:
 
 
 def plot_phase_difference(run, *, ax=None):
-    """Phase of clocks 2 … N minus clock 1 against time, wrapped into (−180°, 180°].
+    """Phase of clocks 2 … N minus clock 1 against time, wrapped into (−180°, 180°], or into
+    (0°, 360°] when that breaks the lines less (an anti-phase lock, drawn as one line at 180°).
 
     The line breaks where the difference wraps; a dashed vertical line marks the lock time
     (``run.diagnostics.sync.lock_time``) when the clocks locked.  Returns the Axes.
     """
     ax = _axes(ax)
     labels = clock_labels(run)
-    for k, (t, d, _) in enumerate(phase_difference_series(run), start=1):
-        x, y, _ = break_at_wraps(t, d)
+    series = phase_difference_series(run)
+    centre = display_centre(series)
+    for k, (t, d, _) in enumerate(series, start=1):
+        x, y, _ = break_at_wraps(t, d, centre)
         ax.plot(x, y, lw=1.2, label=f"{labels[k]} − {labels[0]}")
     sync = run.diagnostics.sync
     if sync.lock_time is not None:
@@ -237,8 +258,8 @@ def plot_phase_difference(run, *, ax=None):
                     textcoords="offset points", fontsize=8, color="0.3")
     if n_clocks(run) < 2:
         _note(ax, "one clock: no phase difference")
-    ax.set(xlabel=TIME_LABEL, ylabel="phase difference (deg)", ylim=(-185, 185),
-           yticks=[-180, -90, 0, 90, 180], title="phase difference")
+    ax.set(xlabel=TIME_LABEL, ylabel="phase difference (deg)", ylim=(centre - 185, centre + 185),
+           yticks=[centre + tick for tick in (-180, -90, 0, 90, 180)], title="phase difference")
     if ax.get_legend_handles_labels()[0]:
         ax.legend(loc="best", fontsize=8)
     return ax
