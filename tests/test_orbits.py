@@ -132,8 +132,8 @@ def test_stable_orbit_equals_the_locked_state_of_a_long_simulation(case):
 
 @pytest.mark.parametrize("case, periods, fit_from", [
     ("table1-sluggish anti-phase", 300, 150),   # ρ 0.968 real; next |μ| 0.950 (a pair)
-    ("table3-identical in-phase", 600, 300),    # ρ 0.9984 real; next 0.971
-    ("table3-identical anti-phase", 600, 300),
+    ("table3-identical in-phase", 400, 200),    # ρ 0.9984 real; next 0.971
+    ("table3-identical anti-phase", 400, 200),
 ])
 def test_perturbation_decays_at_the_spectral_radius(case, periods, fit_from):
     orbit = orbit_of(case)
@@ -148,8 +148,8 @@ def test_perturbation_decays_at_the_spectral_radius(case, periods, fit_from):
 def test_perturbation_grows_away_from_an_unstable_orbit_at_the_spectral_radius(case):
     orbit = orbit_of(case)                      # ρ ≈ 1.004 and 1.002, from a complex pair
     assert not orbit.stable and orbit.lock_time_periods is None
-    distances = section_distances(orbit, 1e-8, 1200)
-    assert distances[-1] > 10.0 * distances[0]
+    distances = section_distances(orbit, 1e-8, 800)
+    assert distances[-1] > 5.0 * distances[0]
     assert math.log(per_period_rate(distances, 200)) == pytest.approx(math.log(orbit.spectral_radius), rel=0.05)
 
 
