@@ -45,7 +45,7 @@ CASES = {
     "table1-sluggish anti-phase": (lambda: hs.preset("table1-sluggish"), dict(phases=180.0)),
     "table1-identical anti-phase": (lambda: hs.preset("table1-identical"), dict(phases=180.0)),
     "table3-identical in-phase": (lambda: hs.preset("table3-identical"), dict(phases=0.0)),
-    "table2-sluggish": (lambda: hs.preset("table2-sluggish"), dict(phases=180.0)),
+    "table2-sluggish locked": (lambda: hs.preset("table2-sluggish"), dict(phases=180.0)),
     "table2-identical anti-phase": (lambda: hs.preset("table2-identical"), dict(phases=180.0)),
     "three detuned clocks": (three_detuned_clocks, dict(settle=1000.0)),
     "free support anti-phase": (free_support, dict(phases=180.0)),
@@ -83,7 +83,7 @@ def matched(expected: np.ndarray, found: np.ndarray) -> np.ndarray:
 
 # --- 1. multipliers against central differences of the simulated return map ----------------
 
-@pytest.mark.parametrize("case", list(CASES)[:7])
+@pytest.mark.parametrize("case", list(CASES))
 def test_multipliers_equal_those_of_a_central_difference_jacobian(case):
     orbit = orbit_of(case)
     jacobian = difference_jacobian(orbit.system, orbit.section_state, orbit.section_offset, DIFFERENCE_STEP)
@@ -110,22 +110,23 @@ def test_free_support_has_one_neutral_multiplier_left_out_of_the_spectral_radius
 
 # --- 2. stable orbits against long simulations ----------------------------------------------
 
-STABLE = ["table1-sluggish anti-phase", "table3-identical in-phase", "table3-identical anti-phase"]
+STABLE = ["table1-sluggish anti-phase", "table3-identical in-phase", "table3-identical anti-phase",
+          "three detuned clocks"]
 
 
 @pytest.mark.parametrize("case", STABLE)
 def test_stable_orbit_equals_the_locked_state_of_a_long_simulation(case):
     orbit = orbit_of(case)
     periods, window = 20_000, 1_000             # window: whole orbit periods, both crossings alike
-    start_lag = -orbit.phase_difference_deg[0] + 5.0
+    start_lags = [5.0 - phase for phase in orbit.phase_difference_deg]
     run = hs.simulate(orbit.system, periods=periods * orbit.period_s / reference(orbit.system).period,
-                      phases=start_lag, window_fraction=window / periods, trajectory_periods=0,
+                      phases=start_lags, window_fraction=window / periods, trajectory_periods=0,
                       turning_points=False)
     sync = run.diagnostics.sync
     assert sync.locked and sync.state == orbit.label
-    phase_error = abs(float(wrap_degrees(sync.phase_difference_deg[0] - orbit.phase_difference_deg[0])))
-    assert phase_error <= 1e-6 * max(abs(orbit.phase_difference_deg[0]), 1.0)
-    for clock, speed in zip(run.diagnostics.clocks, orbit.peak_speed_ratio):
+    for simulated, phase in zip(sync.phase_difference_deg, orbit.phase_difference_deg, strict=True):
+        assert abs(float(wrap_degrees(simulated - phase))) <= 1e-6 * max(abs(phase), 1.0)
+    for clock, speed in zip(run.diagnostics.clocks, orbit.peak_speed_ratio, strict=True):
         assert clock.frequency_ratio == pytest.approx(orbit.frequency_ratio, rel=1e-6)
         assert clock.peak_speed_ratio == pytest.approx(speed, rel=1e-6)
 
