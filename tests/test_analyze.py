@@ -4,6 +4,7 @@ import json
 import math
 from dataclasses import replace
 
+import numpy as np
 import pytest
 
 import huygens_sync as hs
@@ -57,3 +58,18 @@ def test_analyze_rejects_a_system_that_is_not_oscillatory():
         hs.analyze(system)
     assert error.value.path == "damping"
     hs.analyze(replace(system, support=None))     # on a fixed pivot it still swings
+
+
+def test_short_repr_and_a_modes_by_dofs_dataset():
+    """repr() is one short line; to_xarray() holds the modes over (mode, dof), equal to the
+    analysis' own arrays, with the rates' units."""
+    result = hs.analyze(hs.preset("table2-sluggish"))
+    text = repr(result)
+    assert len(text) < 120 and "synchronize" in text and "\n" not in text
+    ds = result.to_xarray()
+    assert list(ds["dof"].values) == list(result.coordinates) and list(ds["mode"].values) == [1, 2, 3, 4, 5]
+    np.testing.assert_array_equal(ds["vector"].sel(mode=4).values, result.modes.vectors[:, 3])
+    np.testing.assert_array_equal(ds["decay_rate_ratio"].values, result.damped.decay_ratios)
+    assert ds["frequency_ratio"].attrs["units"] == "1" and ds.attrs["favoured_mode"] == result.prediction.mode
+    data = result.to_dict()
+    assert data["schema_version"] == 2 and data["units"]["reference"]["v_P"] == "m/s"

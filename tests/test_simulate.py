@@ -845,3 +845,19 @@ def test_ensemble_rejects_zero_workers():
     with pytest.raises(hs.InvalidSystemError) as error:
         hs.simulate_ensemble(hs.preset("fixed-pivot"), initials=[None], periods=5, workers=0)
     assert error.value.path == "workers"
+
+
+def test_short_repr_plot_and_versioned_json():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    run = hs.simulate(hs.preset("table1-sluggish"), periods=400)
+    text = repr(run)
+    assert len(text) < 120 and "anti-phase" in text and f"{run.firings} firings" in text
+    figure = run.plot()
+    assert len(figure.axes) >= 3
+    plt.close(figure)
+    summary = run.to_dict()
+    assert summary["schema_version"] == 2 and summary["units"]["rate_seconds_per_day"] == "s/day"

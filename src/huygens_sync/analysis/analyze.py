@@ -17,6 +17,10 @@ from .predict import Prediction, PredictionThresholds, predict
 from ..system.reference import ReferenceClock
 
 
+SCHEMA_VERSION = 2
+"""Version of the ``analyze --json`` layout (2: ``schema_version`` and ``units`` added)."""
+
+
 @dataclass(frozen=True)
 class Analysis:
     """The related systems of Secs. 3-4 for one system, and the prediction of Secs. 5-7.
@@ -56,6 +60,36 @@ class Analysis:
         """The constrained system along any ``direction`` (a sequence over :attr:`coordinates`)."""
         return constrained_motion(self.assembled, direction)
 
+    def __repr__(self) -> str:
+        p = self.prediction
+        favoured = "none" if p.mode is None else f"mode {p.mode} ({p.pendulum_phase})"
+        return (f"Analysis({self.system.n_clocks} clocks, {len(self.coordinates)} DOF: {p.verdict}, "
+                f"favoured {favoured})")
+
+    def to_xarray(self):
+        """The modes as an xarray Dataset over ``mode`` (1-based) and ``dof`` (coordinate names):
+        frequency and decay ratios, clocklike and rigid-body flags, pendulum phases, the modal
+        vectors (x′M_x x = 1) and the modal and coupling decay rates C_w (``mode`` × ``other_mode``)."""
+        import xarray as xr
+
+        modes = np.arange(1, len(self.coordinates) + 1)
+        rigid = getattr(self.modes, "rigid_body", (False,) * len(modes))
+        return xr.Dataset(
+            {"frequency_ratio": ("mode", self.modes.frequency_ratios, {"long_name": "ω_n(k) / ω_n pend", "units": "1"}),
+             "decay_rate_ratio": ("mode", self.damped.decay_ratios, {"long_name": "ω_decay[k] / ω_decay pend", "units": "1"}),
+             "damped_frequency_ratio": ("mode", self.damped.frequency_ratios,
+                                        {"long_name": "ω_nd[k] / ω_n pend", "units": "1"}),
+             "clocklike": ("mode", np.array(self.modes.clocklike), {"long_name": "clocklike mode (Sec. 4.3)"}),
+             "rigid_body": ("mode", np.array(rigid), {"long_name": "rigid-body mode of a free support"}),
+             "pendulum_phase": ("mode", np.array(self.modes.pendulum_phase), {"long_name": "pendulum phase pattern"}),
+             "vector": (("dof", "mode"), self.modes.vectors,
+                        {"long_name": "modal vector, x′M_x x = 1 (Eq. 12)", "units": "1"}),
+             "coupling_decay_rate": (("mode", "other_mode"), self.damped.coupling,
+                                     {"long_name": "C_w = ω_decay(i,j) / ω_decay pend (Eq. 13)", "units": "1"})},
+            coords={"mode": modes, "other_mode": modes, "dof": list(self.coordinates)},
+            attrs={"verdict": self.prediction.verdict, "favoured_mode": self.prediction.mode or 0,
+                   "schema_version": SCHEMA_VERSION})
+
     def to_dict(self) -> dict:
         """JSON-ready summary: vectors keyed by coordinate name, ratios to the reference clock."""
         names = self.coordinates
@@ -88,6 +122,11 @@ class Analysis:
         except InvalidSystemError:
             dimensionless = None
         return {
+            "schema_version": SCHEMA_VERSION,
+            "units": {"frequency_ratio": "1 (of omega_n pend)", "decay_rate_ratio": "1 (of omega_decay pend)",
+                      "vector": "1 (x'M_x x = N)", "constrained_velocity": "1 (of v_P)",
+                      "reference": {"omega_n": "rad/s", "omega_decay": "1/s", "period": "s",
+                                    "velocity_jump": "m/s", "v_P": "m/s", "x_A": "m"}},
             "coordinates": list(names),
             "reference": self.reference.to_dict(),
             "modes": modes,

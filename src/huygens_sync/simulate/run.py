@@ -25,6 +25,9 @@ from .flow import MAX_STEP_ANGLE, STEP_ANGLE, make_flow
 from .record import CrossingRecord, PeakRecord
 from .start import lagging_start, phase_start, state_from_initial
 
+SCHEMA_VERSION = 2
+"""Version of the ``simulate --json`` layout (2: ``schema_version`` and ``units`` added)."""
+
 COINCIDENCE = 1e-12
 """Crossings closer than this (in reference periods) fire together, as one summed impulse."""
 
@@ -77,6 +80,18 @@ class Simulation:
     def coordinates(self) -> tuple[str, ...]:
         return self.assembled.coordinates
 
+    def __repr__(self) -> str:
+        sync = self.diagnostics.sync
+        phases = ", ".join(f"{d:+.1f}°" for d in sync.phase_difference_deg)
+        return (f"Simulation({self.system.n_clocks} clocks, {self.periods:g} periods, {self.firings} firings: "
+                f"{sync.state}" + (f" [{phases}]" if phases and sync.locked else "") + ")")
+
+    def plot(self, *, fig=None):
+        """The overview figure of the run (:func:`huygens_sync.plot.runs.plot_run`); returns the Figure."""
+        from ..plot.runs import plot_run
+
+        return plot_run(self, fig=fig)
+
     @property
     def firings(self) -> int:
         """Escapement firings over the whole run."""
@@ -86,6 +101,12 @@ class Simulation:
         """JSON-ready summary (the ``simulate --json`` contract)."""
         period = self.reference.period
         return {
+            "schema_version": SCHEMA_VERSION,
+            "units": {"periods": "reference periods", "window_periods": "reference periods",
+                      "frequency_ratio": "1 (of omega_n pend)", "peak_speed_ratio": "1 (of v_P)",
+                      "amplitude_ratio": "1 (of x_A)", "phase_difference_deg": "degree",
+                      "lock_time_periods": "reference periods", "rate_seconds_per_day": "s/day",
+                      "displacement": "m", "velocity": "m/s", "elapsed_seconds": "s"},
             "periods": self.periods,
             "firings": self.firings,
             "crossings": len(self.crossings),
