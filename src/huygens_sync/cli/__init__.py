@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import typer
 
-from . import commands, figures, sweep  # noqa: F401  (register the commands on the app)
+from . import commands, figures, orbits, sweep  # noqa: F401  (register the commands on the app)
 from ._common import app
 
 
