@@ -15,9 +15,6 @@ from ..system.params import System, check_whole
 from ._common import InvalidSystemError, _fail, _system_from, app
 from .figures import FIGURE_SUFFIXES
 
-OPTIONS = {"to": "--to", "steps": "--steps", "starts": "--starts", "basins": "--basins"}
-"""The library's names of the fields these commands pass, and their command-line options."""
-
 
 @app.command("orbits")
 def orbits_command(
@@ -100,8 +97,8 @@ def _message(error: InvalidSystemError, label: str, parameter: str = "") -> str:
     """The library's error as the command line names things: its options, or the system."""
     if error.path == "parameter":
         return f"--parameter {parameter}: {error.rule}"
-    if error.path in OPTIONS:
-        return f"{OPTIONS[error.path]}: {error.rule}"
+    if error.path == "to":
+        return f"--to: {error.rule}"
     return f"{label}: {error}"
 
 
