@@ -22,6 +22,10 @@ ALLOWED = {
 }
 """Subpackage -> the subpackages it may import (top-level private modules are shared by all)."""
 
+DELEGATIONS = {("huygens_sync.simulate.run", "huygens_sync.plot.runs")}
+"""Lazy imports inside a result's ``.plot()`` method, which hands the result to the plotting
+edge (python-control's pattern): the only arrows allowed to point down."""
+
 
 def module_name(path: Path) -> str:
     parts = ["huygens_sync", *path.relative_to(PACKAGE).with_suffix("").parts]
@@ -63,6 +67,10 @@ def test_each_layer_imports_only_from_the_layers_above_it(module):
     own = layer(module)
     for target in imports_of(MODULES[module], top_level_only=False):
         other = layer(target)
+        delegated = {to for frm, to in DELEGATIONS if frm == module and (target + ".").startswith(to + ".")}
+        if delegated:
+            assert not delegated & imports_of(MODULES[module], top_level_only=True), "delegation must be lazy"
+            continue
         if other in ALLOWED and other != own:
             assert other in ALLOWED[own], f"{module} imports {target}: {own}/ may not import {other}/"
 

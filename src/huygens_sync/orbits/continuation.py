@@ -5,8 +5,8 @@
 >>> result = hs.continue_orbit(system, "clock.1.pendulum.length", 1.002 * 0.2483, steps=40)  # doctest: +SKIP
 
 Each locked state is followed by **pseudo-arclength continuation** in (z, p): the unknowns
-are the section state z (scaled by x_A and v_P) and the parameter p (scaled by its start
-value), the equations ``G(z; p) − z = 0`` and ``t·(u − u_pred) = 0`` along the previous
+are the section state z (scaled by x_A and v_P) and the parameter p (scaled by the range
+to follow), the equations ``G(z; p) − z = 0`` and ``t·(u − u_pred) = 0`` along the previous
 tangent t, so that the branch is followed through folds, where p turns back.  The
 multipliers are computed at every point; three test functions of them change sign at the
 codimension-one events, which are then located by regula falsi along the arclength:
@@ -160,10 +160,10 @@ class _Follower:
     def __init__(self, system: System, parameter: str, to: float, steps: int):
         self.system, self.parameter, self.to = system, parameter, float(to)
         self.start = parameter_value(system, parameter)
-        self.unit = abs(self.start) if self.start != 0.0 else abs(self.to)
+        self.unit = abs(self.to - self.start)        # the range is one unit of the scaled parameter
         base = Propagator.of(system)
         self.scale = base.scale
-        self.step_goal = abs(self.to - self.start) / self.unit / steps
+        self.step_goal = 1.0 / steps
         self.max_points = 4 * steps + 10
         self.propagator = lru_cache(maxsize=16)(self._propagator)
         self.last_residual = math.nan
@@ -248,7 +248,14 @@ class _Follower:
                 ended = f"the state stopped being a lock ({error.reason})"
                 break
             p_new = float(new_u[-1])
-            if (p_new - target) * math.copysign(1.0, target - self.start / self.unit) > 0.0:
+            beyond = (p_new - target) * math.copysign(1.0, target - self.start / self.unit) > 0.0
+            new_tests = _test_functions(new_orbit)
+            new_jp = self.parameter_derivative(new_u, tau, step.end)
+            new_t = self.tangent(new_jz, new_jp, t)
+            turned = np.sign(new_t[-1]) != np.sign(t[-1])
+            events += [e for e in self._events(u, t, tau, jp, h, tests[-1], new_tests, turned)
+                       if lo * self.unit <= e.value <= hi * self.unit]      # none past the range's ends
+            if beyond:
                 final = self._at_value(new_u, t, tau, target)
                 if final is not None:
                     points.append(BranchPoint(self.to, final))
@@ -256,11 +263,6 @@ class _Follower:
             if not lo <= p_new <= hi:
                 ended = f"turned back past the start value of {self.parameter}"
                 break
-            new_tests = _test_functions(new_orbit)
-            new_jp = self.parameter_derivative(new_u, tau, step.end)
-            new_t = self.tangent(new_jz, new_jp, t)
-            turned = np.sign(new_t[-1]) != np.sign(t[-1])
-            events += self._events(u, t, tau, jp, h, tests[-1], new_tests, turned)
             previous, u, jp, t = u, new_u, new_jp, new_t
             points.append(BranchPoint(p_new * self.unit, new_orbit))
             tests.append(new_tests)
