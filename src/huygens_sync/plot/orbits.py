@@ -34,13 +34,14 @@ def _axes(ax, size=(6.0, 4.0)):
 
 
 def _parameter_axis(ax, which: str, values) -> None:
-    """Log scale with ticks at 1, 2, 5 × 10^k labelled as plain numbers when ``values`` span
-    more than a decade."""
-    if not spans_decades(values):
-        return
-    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+    """Plain-number tick labels (no offset); a log scale with ticks at 1, 2, 5 × 10^k when
+    ``values`` span more than a decade."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter, ScalarFormatter
 
     axis = ax.xaxis if which == "x" else ax.yaxis
+    if not spans_decades(values):
+        axis.set_major_formatter(ScalarFormatter(useOffset=False))
+        return
     (ax.set_xscale if which == "x" else ax.set_yscale)("log")
     axis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
     axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
