@@ -288,7 +288,7 @@ def test_tongue_filled_with_open_edges_and_unlocked_values_marked(ax):
     assert ax.get_yscale() == "log" and ax.get_ylabel() == "support.mass (kg)"
     ax.figure.canvas.draw()
     assert "2%" in [t.replace("−", "-").replace(".0%", "%") for t in tick_texts(ax.xaxis)]
-    assert "100" in tick_texts(ax.yaxis) and "1000" in tick_texts(ax.yaxis)
+    assert tick_texts(ax.yaxis) == ["66", "200", "924", "3000"]        # each coupling value
     assert "no stable state" in [t.get_text() for t in ax.get_legend().get_texts()]
 
 

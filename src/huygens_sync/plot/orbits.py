@@ -80,8 +80,8 @@ def plot_bifurcation(continuation, *, fig=None):
     if fig is None:
         import matplotlib.pyplot as plt
 
-        fig = plt.figure(figsize=(8.0, 3.0 + 2.2 * others), layout="constrained")
-    axes = fig.subplots(others + 1, 1, sharex=True, height_ratios=[3.0] * others + [2.0])
+        fig = plt.figure(figsize=(8.0, 2.6 + 2.4 * others), layout="constrained")
+    axes = fig.subplots(others + 1, 1, sharex=True, height_ratios=[1.0] * others + [1.0])
     phase_axes, rho_ax = axes[:-1], axes[-1]
     for drawing in drawings:
         for segment in drawing.segments:
@@ -225,11 +225,22 @@ def plot_tongue(tongue, *, ax=None):
     if np.any(~locked):
         ax.plot(np.zeros(int(np.sum(~locked))), y[~locked], ls="none", marker="x", ms=8, color="#d62728",
                 gid="no stable state", label="no stable state")
+    states = sorted({s for s in data.states if s})
+    if len(states) > 1:                   # which state was followed, where it changes
+        for x0, y0, state in zip(data.upper[locked], y[locked], np.array(data.states)[locked]):
+            ax.annotate(state, (x0, y0), xytext=(6.0, 0.0), textcoords="offset points", va="center", fontsize=7,
+                        color="0.3", gid="state")
     ax.axvline(0.0, color=REFERENCE_COLOUR, lw=0.8, ls="--", zorder=0)
-    ax.set_xlim(-1.5 * data.span, 1.5 * data.span)
+    edges = np.abs(np.concatenate([data.lower[locked], data.upper[locked]]))
+    reach = 1.5 * data.span if np.any(data.lower_open | data.upper_open) or not len(edges) else 1.25 * edges.max()
+    ax.set_xlim(-reach, reach)
     ax.xaxis.set_major_formatter(PercentFormatter(1.0))
     _parameter_axis(ax, "y", y)
-    states = sorted({s for s in data.states if s})
+    if len(y) <= 8:                       # a few coupling values: tick each one
+        from matplotlib.ticker import NullLocator
+
+        ax.set_yticks(y, [f"{v:g}" for v in y])
+        ax.yaxis.set_minor_locator(NullLocator())
     ax.set(xlabel=f"detuning of {tongue.detuning}, value/base − 1 (base {tongue.base:.6g})",
            ylabel=parameter_label(tongue.coupling),
            title=f"Arnold tongue of the {' / '.join(states) or 'locked'} state "
