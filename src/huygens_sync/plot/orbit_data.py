@@ -14,7 +14,6 @@ branch through ±180° stays one line.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -154,22 +153,25 @@ def bifurcation_data(continuation) -> tuple[BranchDrawing, ...]:
     label: one whose middle half of points lies within :data:`RETRACE_TOLERANCE` of the earlier
     branch's line (the ends may overhang it by a step)."""
     span = abs(continuation.to - continuation.start) or 1.0
-    kept: list[tuple[int, np.ndarray, np.ndarray, np.ndarray, list[int]]] = []
+    drawn: list[tuple[int, np.ndarray, np.ndarray]] = []         # (branch index, values, phases)
+    retraced: dict[int, list[int]] = {}
     for index, branch in enumerate(continuation.branches):
         if not branch.points:
             continue
         values = branch.values
         phases = displayed_phases([p.orbit.phase_difference_deg for p in branch.points])
-        earlier = next((k for k in kept if _retraces(values, phases, k[1], k[2], span)), None)
-        if earlier is not None:
-            earlier[4].append(index)
-            continue
-        kept.append((index, values, phases, np.array([p.orbit.spectral_radius for p in branch.points]), []))
+        earlier = next((k for k, v, p in drawn if _retraces(values, phases, v, p, span)), None)
+        if earlier is None:
+            drawn.append((index, values, phases))
+            retraced[index] = []
+        else:
+            retraced[earlier].append(index)
     drawings = []
-    for index, values, phases, rho, same in kept:
+    for index, values, phases in drawn:
         branch = continuation.branches[index]
         start = branch.points[0].orbit
-        names = "".join(f" = {k + 1}" for k in same)
+        rho = np.array([p.orbit.spectral_radius for p in branch.points])
+        names = "".join(f" = {k + 1}" for k in retraced[index])
         label = f"branch {index + 1}{names}: {start.label} ({'stable' if start.stable else 'unstable'} at start)"
         drawings.append(BranchDrawing(index, label, stability_segments(values, phases, rho),
                                       tuple(_event_mark(e, values, phases, span) for e in branch.events)))
@@ -280,15 +282,12 @@ class TongueData:
 def tongue_data(tongue) -> TongueData:
     order = np.argsort(tongue.coupling_values, kind="stable")
     locked = np.array([bool(tongue.state[k]) for k in order])
-    edges = []
-    for values, sign in ((tongue.lower, -1.0), (tongue.upper, 1.0)):
+
+    def edge(values, sign):
         relative = np.asarray(values, dtype=float)[order] / tongue.base - 1.0
-        open_ = ~np.isfinite(relative) & locked
-        edges += [np.where(open_, sign * tongue.span, relative), open_]
-    return TongueData(np.asarray(tongue.coupling_values, dtype=float)[order], edges[0], edges[2], edges[1],
-                      edges[3], locked, tuple(tongue.state[k] for k in order), float(tongue.span))
+        is_open = ~np.isfinite(relative) & locked
+        return np.where(is_open, sign * tongue.span, relative), is_open
 
-
-def percent(fraction: float) -> str:
-    """``0.01`` → ``"1 %"`` (for a relative span)."""
-    return f"{100.0 * fraction:.3g} %" if math.isfinite(fraction) else "–"
+    (lower, lower_open), (upper, upper_open) = edge(tongue.lower, -1.0), edge(tongue.upper, 1.0)
+    return TongueData(np.asarray(tongue.coupling_values, dtype=float)[order], lower, upper, lower_open, upper_open,
+                      locked, tuple(tongue.state[k] for k in order), float(tongue.span))

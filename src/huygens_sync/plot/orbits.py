@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..orbits.continuation import EVENT_KINDS
-from .orbit_data import (basin_strip, bifurcation_data, neutral_mask, orbit_colour, orbit_label,
+from .orbit_data import (OUTCOME_COLOURS, basin_strip, bifurcation_data, neutral_mask, orbit_colour, orbit_label,
                          parameter_label, spans_decades, tongue_data)
 
 EVENT_MARKERS = {"fold": "o", "flip": "s", "neimark-sacker": "D", "branch-point": "^"}
@@ -81,7 +81,7 @@ def plot_bifurcation(continuation, *, fig=None):
         import matplotlib.pyplot as plt
 
         fig = plt.figure(figsize=(8.0, 2.6 + 2.4 * others), layout="constrained")
-    axes = fig.subplots(others + 1, 1, sharex=True, height_ratios=[1.0] * others + [1.0])
+    axes = fig.subplots(others + 1, 1, sharex=True)
     phase_axes, rho_ax = axes[:-1], axes[-1]
     for drawing in drawings:
         for segment in drawing.segments:
@@ -176,7 +176,7 @@ def plot_basins(census, *, ax=None):
     ax.scatter(strip.lags_deg, strip.rows, c=list(colours), s=22, edgecolors="black", linewidths=0.4, zorder=3,
                gid="basin starts")
     for orbit in strip.orbits:
-        at = [orbit.lag_deg, 360.0] if np.isclose(orbit.lag_deg, 0.0, atol=1e-6) else [orbit.lag_deg]
+        at = [0.0, 360.0] if min(orbit.lag_deg, 360.0 - orbit.lag_deg) < 1e-6 else [orbit.lag_deg]
         for n, lag in enumerate(at):
             ax.axvline(lag, color=orbit_colour(orbit.index), ls=STYLE[orbit.stable], lw=1.4, zorder=2,
                        gid=f"orbit {orbit.index + 1}", label=f"{orbit.label} (lag {orbit.lag_deg:.1f}°)"
@@ -187,8 +187,7 @@ def plot_basins(census, *, ax=None):
     ax.set_xticks(np.arange(0.0, 361.0, 45.0))
     ax.set_xlabel("initial lag of clock 2 behind clock 1 (deg)")
     ax.set_title(f"basins: {len(strip.lags_deg)} starts, {census.basins.periods:.0f} periods each", fontsize=10)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.3), ncols=2, fontsize=8,
-              borderaxespad=0.0)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.3), ncols=2, fontsize=8, borderaxespad=0.0)
     return ax
 
 
@@ -223,7 +222,7 @@ def plot_tongue(tongue, *, ax=None):
             ax.text(sign * 1.23 * data.span, y0, "beyond span", ha="center", va="bottom", fontsize=7,
                     color="0.3", gid="beyond span")
     if np.any(~locked):
-        ax.plot(np.zeros(int(np.sum(~locked))), y[~locked], ls="none", marker="x", ms=8, color="#d62728",
+        ax.plot(np.zeros(int(np.sum(~locked))), y[~locked], ls="none", marker="x", ms=8, color=OUTCOME_COLOURS["drifting"],
                 gid="no stable state", label="no stable state")
     states = sorted({s for s in data.states if s})
     if len(states) > 1:                   # which state was followed, where it changes
