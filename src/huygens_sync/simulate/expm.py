@@ -24,7 +24,8 @@ def _product(left, right, out):
 @njit(cache=True, nogil=True)
 def exp_matrix(matrix, t, out):
     """out = exp(A t): scaling and squaring around a Taylor series.  Meant for small,
-    well-scaled matrices (see :mod:`.flow`)."""
+    well-scaled matrices (see :mod:`.flow`).  Plain loops, no array expressions: they
+    compile several times faster, which a first run in a fresh environment waits for."""
     size = matrix.shape[0]
     norm = 0.0
     for i in range(size):
@@ -37,17 +38,26 @@ def exp_matrix(matrix, t, out):
         norm *= 0.5
         squarings += 1
     factor = t / 2.0**squarings
-    scaled = matrix * factor
-    term = np.eye(size)
+    scaled = np.empty((size, size))
+    term = np.zeros((size, size))
     product = np.empty((size, size))
-    out[:, :] = term
+    for i in range(size):
+        for j in range(size):
+            scaled[i, j] = matrix[i, j] * factor
+            out[i, j] = 0.0
+        term[i, i] = 1.0
+        out[i, i] = 1.0
     for k in range(1, 21):                      # ‖·‖ ≤ 0.5: 0.5²¹/21! < 1e-22
         _product(term, scaled, product)
-        term[:, :] = product / k
-        out += term
+        for i in range(size):
+            for j in range(size):
+                term[i, j] = product[i, j] / k
+                out[i, j] += term[i, j]
     for _ in range(squarings):
         _product(out, out, product)
-        out[:, :] = product
+        for i in range(size):
+            for j in range(size):
+                out[i, j] = product[i, j]
 
 
 @njit(cache=True, nogil=True)
@@ -58,8 +68,9 @@ def cell_maps(matrix, cell, cells):
     about one round-off per cell, so the interior maps are good to ~J ε, which only places
     points inside a step; Φ_J, which marches the run, is exact to round-off)."""
     size = matrix.shape[0]
-    maps = np.empty((cells + 1, size, size))
-    maps[0] = np.eye(size)
+    maps = np.zeros((cells + 1, size, size))
+    for i in range(size):
+        maps[0, i, i] = 1.0
     exp_matrix(matrix, cell, maps[1])
     for j in range(2, cells):
         _product(maps[j - 1], maps[1], maps[j])
@@ -73,12 +84,20 @@ def taylor_degree(matrix, cell, tolerance):
     """Smallest degree k ≥ 4 with ‖(A δ)^k‖_F / k! < ``tolerance`` (Frobenius ≥ 2-norm),
     or −1 if none up to 59: the series of exp(A δ) does not converge fast enough."""
     size = matrix.shape[0]
-    scaled = matrix * cell
-    term = np.eye(size)
+    scaled = np.empty((size, size))
+    term = np.zeros((size, size))
     product = np.empty((size, size))
+    for i in range(size):
+        term[i, i] = 1.0
+        for j in range(size):
+            scaled[i, j] = matrix[i, j] * cell
     for order in range(1, 60):
         _product(scaled, term, product)
-        term[:, :] = product / order
-        if order >= 4 and np.sqrt(np.sum(term * term)) < tolerance:
+        squares = 0.0
+        for i in range(size):
+            for j in range(size):
+                term[i, j] = product[i, j] / order
+                squares += term[i, j] * term[i, j]
+        if order >= 4 and np.sqrt(squares) < tolerance:
             return order
     return -1
