@@ -7,7 +7,7 @@ import sys
 
 from huygens_sync.cli import main
 from huygens_sync.report.locked_states import CASES as LOCKED_CASES
-from huygens_sync.report.report import TABLE_CASES
+from huygens_sync.report.report import BIFURCATION, TABLE_CASES
 from huygens_sync.report.tables import all_comparisons
 from huygens_sync.report.theory_vs_simulation import CASES, STARTS
 
@@ -19,7 +19,7 @@ def test_reproduce_writes_the_whole_report(monkeypatch, capsys, tmp_path):
     printed = capsys.readouterr().out
     assert f"wrote {out / 'report.md'}" in printed
 
-    figures = ["fig3", "fig4", "fig5", "fig6", *(f"sync-{case}" for case in TABLE_CASES)]
+    figures = ["fig3", "fig4", "fig5", "fig6", *(f"sync-{case}" for case in TABLE_CASES), BIFURCATION]
     for name in figures:
         png = out / "figures" / f"{name}.png"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name

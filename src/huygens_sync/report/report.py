@@ -5,6 +5,7 @@
     directory/report.md                  the whole story, figures embedded
     directory/figures/fig3.png … fig6.png  the paper's Figs. 3-6, recomputed
     directory/figures/sync-<case>.png    one simulated run per table case (near in-phase start)
+    directory/figures/bifurcation-table1-identical.png   its locked states as the support mass grows ×14
     directory/tables/paper_values.csv    every printed number beside its recomputation
     directory/tables/theory_vs_simulation.csv
     directory/tables/locked_states.csv   every locked state of every case, with its stability
@@ -28,6 +29,9 @@ from .._files import atomic_write
 from . import locked_states
 from .tables import all_comparisons
 from .theory_vs_simulation import PERIODS, as_records, as_table, theory_vs_simulation
+
+BIFURCATION = "bifurcation-table1-identical"
+"""File name (without .png) of the report's bifurcation diagram."""
 
 TABLE_CASES = ("table1-identical", "table1-sluggish", "table2-identical", "table2-sluggish",
                "table3-identical", "table3-sluggish")
@@ -57,6 +61,7 @@ def write_report(directory: str | os.PathLike, *, periods: float = PERIODS,
 
     from .. import preset
     from ..plot import paper, runs
+    from ..plot.orbits import plot_bifurcation
 
     say = progress or (lambda message: None)
     root = Path(directory)
@@ -105,6 +110,11 @@ def write_report(directory: str | os.PathLike, *, periods: float = PERIODS,
         written.append(_save(fig, root / "figures" / f"sync-{case}.png"))
         plt.close(fig)
 
+    say("following table1-identical's locked states as the support mass grows")
+    fig = plot_bifurcation(locked_states.table1_mass_continuation())
+    written.append(_save(fig, root / "figures" / f"{BIFURCATION}.png"))
+    plt.close(fig)
+
     misses = sum(c.status == "MISS" for c in comparisons)
     markdown = _markdown(comparisons, header, cells, figures, periods, (state_header, state_cells))
     written.insert(0, _write_text(root / "report.md", markdown))
@@ -143,6 +153,13 @@ def _markdown(comparisons, header, cells, figures, periods, states) -> str:
               "[tables/locked_states.csv](tables/locked_states.csv).", "",
               "| " + " | ".join(state_header) + " |", "|" + "---|" * len(state_header)]
     lines += ["| " + " | ".join(row) + " |" for row in state_cells]
+    lines += ["", "### table1-identical as the support grows from Table 1's mass to Table 3's", "",
+              f"![bifurcation diagram](figures/{BIFURCATION}.png)", "",
+              "Both states followed by pseudo-arclength continuation in the support mass (×14, Sec. 7.1); "
+              "solid where stable, dashed where not, events marked. The anti-phase state stays stable all "
+              "the way, while the in-phase state turns stable through a Neimark-Sacker event just above "
+              "Table 1's mass, so Table 3's clocks lock in phase or in anti-phase depending on the start, "
+              "and both spectral radii creep towards 1 as the support gets heavier: locking slows.", ""]
     lines += ["", "## The paper's figures, recomputed", ""]
     for name, (title, _) in figures.items():
         lines += [f"### {title}", "", f"![{title}](figures/{name}.png)", ""]
