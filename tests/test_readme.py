@@ -42,6 +42,19 @@ def test_simulation_example_runs_and_says_what_its_comments_say():
     assert [r.diagnostics.sync.state for r in namespace["runs"]] == ["anti-phase", "anti-phase"]
 
 
+def test_locked_states_example_runs_and_says_what_its_comments_say():
+    code = "import huygens_sync as hs\n" + _blocks("python")[2]
+    namespace = {}
+    exec(compile(code, "README.md", "exec"), namespace)
+    orbit = namespace["orbit"]
+    assert repr(orbit) == "LockedOrbit(anti-phase, phase [-168.33°], ω/ω_n 0.999580, ρ 0.967611, stable)"
+    assert (round(orbit.lock_time_periods, 1), round(orbit.rate_seconds_per_day, 1)) == (87.8, -35.2)
+    assert [o.stable for o in namespace["census"].orbits] == [True, True, False, False]
+    assert [e.kind for b in namespace["branches"].branches for e in b.events] == ["fold"] * 4
+    width = namespace["tongue"].upper - namespace["tongue"].lower
+    assert width[0] > width[1] > width[2] > 0
+
+
 def test_quickstart_has_exactly_two_commands():
     quickstart = README.split("## Quickstart", 1)[1].split("##", 1)[0]
     (block,) = re.findall(r"```bash\n(.*?)```", quickstart, flags=re.S)
