@@ -22,8 +22,9 @@ from typing import Sequence
 import numpy as np
 
 from ..simulate.diagnostics import SECONDS_PER_DAY, LockTolerances, wrap_degrees
-from ..simulate.start import lagging_start, phase_start, state_from_initial
-from ..system.params import InitialState, InvalidSystemError, System, check_number, check_whole
+from ..simulate.start import start_state
+from ..system.assemble import assemble
+from ..system.params import InitialState, System, check_number, check_whole
 from .floquet import Multipliers, floquet_multipliers, symmetries
 from .period import Firing, OrbitError, PeriodMap, Propagator, period_map
 
@@ -126,7 +127,7 @@ class LockedOrbit:
     @property
     def rate_seconds_per_day(self) -> float:
         """(ω/ω_nd − 1)·86400 against the uncoupled reference clock (as :func:`simulate`)."""
-        reference = _reference(self.system)
+        reference = assemble(self.system).reference_clock
         return (2.0 * math.pi / self.period_s / reference.omega_nd - 1.0) * SECONDS_PER_DAY
 
     @property
@@ -174,12 +175,6 @@ def _finite(value: float) -> float | None:
     return float(value) if math.isfinite(value) else None
 
 
-def _reference(system: System):
-    from ..system.assemble import assemble
-
-    return assemble(system).reference_clock
-
-
 def find_orbit(system: System, phases: float | Sequence[float] | None = None, *,
                initial: InitialState | Sequence[float] | None = None, settle: float = 0.0,
                tolerance: float = TOLERANCE, max_iterations: int = 40) -> LockedOrbit:
@@ -192,7 +187,8 @@ def find_orbit(system: System, phases: float | Sequence[float] | None = None, *,
         The guess: clocks on the reference limit cycle, clock k ≥ 2 this many degrees behind
         clock 1 (as :func:`simulate`'s ``phases``; the orbit then reports about −phases).
     initial : InitialState or array of shape (2n,), optional
-        Or a start state (SI units).  Default: clocks 18° apart, as :func:`simulate`.
+        Or a start state (SI units).  Default, as :func:`simulate`: the system's ``[initial]``
+        table if it has one, else the clocks 18° apart.
     settle : float
         Reference periods to simulate before Newton (0: Newton from the guess itself, which
         also converges to unstable states).
@@ -207,7 +203,7 @@ def find_orbit(system: System, phases: float | Sequence[float] | None = None, *,
         stopped or swings at another frequency).
     """
     propagator = Propagator.of(system)
-    z = _start(propagator, phases, initial)
+    z = start_state(system, propagator.assembled, initial=initial, phases=phases)
     settle = check_number("settle", settle, minimum=0.0)
     check_whole("max_iterations", max_iterations)
     if settle:
@@ -231,10 +227,11 @@ def newton(propagator: Propagator, z: np.ndarray, tau: float, *, tolerance: floa
             return locked_orbit(propagator, step, tau, residual)
         polished = residual <= tolerance     # one more step: near-neutral directions amplify
         matrix = (step.jacobian * (1.0 / scale)[:, None] * scale[None, :]) - np.eye(len(z))
-        if least_squares:
-            delta = -np.linalg.lstsq(matrix, mismatch, rcond=1e-12)[0]
-        else:
-            delta = -np.linalg.solve(matrix, mismatch)
+        try:
+            delta = -(np.linalg.lstsq(matrix, mismatch, rcond=1e-12)[0] if least_squares
+                      else np.linalg.solve(matrix, mismatch))
+        except np.linalg.LinAlgError:
+            break                                     # singular: a multiplier exactly 1
         largest = np.abs(delta).max()
         if largest > MAX_STEP:
             delta *= MAX_STEP / largest
@@ -244,22 +241,6 @@ def newton(propagator: Propagator, z: np.ndarray, tau: float, *, tolerance: floa
             break
     raise OrbitError("Newton's method did not converge",
                      f"{max_iterations} iterations left a residual of {residual:.3g} of the limit cycle's size")
-
-
-def _start(propagator: Propagator, phases, initial) -> np.ndarray:
-    assembled, reference = propagator.assembled, propagator.assembled.reference_clock
-    if phases is not None and initial is not None:
-        raise InvalidSystemError("phases", "give either phases or an initial state, not both")
-    if phases is not None:
-        return lagging_start(assembled, reference, [phases] if np.ndim(phases) == 0 else phases)
-    if isinstance(initial, InitialState):
-        return state_from_initial(initial, assembled)
-    if initial is not None:
-        z = np.array(initial, dtype=float)
-        if z.shape != (2 * assembled.size,) or not np.all(np.isfinite(z)):
-            raise InvalidSystemError("initial", f"must be {2 * assembled.size} finite numbers")
-        return z
-    return phase_start(assembled, reference)
 
 
 def onto_section(propagator: Propagator, z: np.ndarray) -> tuple[np.ndarray, float]:

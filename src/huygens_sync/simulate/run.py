@@ -23,7 +23,7 @@ from .diagnostics import Diagnostics, LockTolerances, diagnose
 from .engine import run_flow
 from .flow import MAX_STEP_ANGLE, STEP_ANGLE, make_flow
 from .record import CrossingRecord, PeakRecord
-from .start import lagging_start, phase_start, state_from_initial
+from .start import start_state
 
 SCHEMA_VERSION = 2
 """Version of the ``simulate --json`` layout (2: ``schema_version`` and ``units`` added)."""
@@ -186,7 +186,7 @@ def simulate(system: System, *, periods: float, initial: InitialState | Sequence
         raise InvalidSystemError("step_angle", f"must be at most {MAX_STEP_ANGLE} rad, got {step_angle!r}")
     assembled = assemble(system)
     reference = assembled.reference_clock
-    z0 = _initial_state(system, assembled, reference, initial, phases)
+    z0 = start_state(system, assembled, initial=initial, phases=phases)
     t_end = periods * reference.period
     window_start = t_end - window_fraction * t_end
 
@@ -211,24 +211,6 @@ def simulate(system: System, *, periods: float, initial: InitialState | Sequence
                       initial_state=z0, final_state=raw.final_state, crossings=raw.crossings,
                       peaks=raw.peaks, sample_times=raw.sample_times[: len(raw.samples)],
                       samples=raw.samples, diagnostics=diagnostics, elapsed=elapsed)
-
-
-def _initial_state(system, assembled, reference, initial, phases) -> np.ndarray:
-    if initial is not None and phases is not None:
-        raise InvalidSystemError("phases", "give either an initial state or phases, not both")
-    if phases is not None:
-        return lagging_start(assembled, reference, [phases] if np.ndim(phases) == 0 else phases)
-    if initial is None:
-        initial = system.initial
-    if initial is None:
-        return phase_start(assembled, reference)
-    if isinstance(initial, InitialState):
-        return state_from_initial(initial, assembled)
-    z0 = np.array(initial, dtype=np.float64)
-    if z0.shape != (2 * assembled.size,) or not np.all(np.isfinite(z0)):
-        raise InvalidSystemError("initial", f"must be {2 * assembled.size} finite numbers "
-                                            f"(q, q̇ over {', '.join(assembled.coordinates)})")
-    return z0
 
 
 def _keyed(coordinates: tuple[str, ...], z: np.ndarray) -> dict:

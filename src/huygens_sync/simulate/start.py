@@ -1,6 +1,7 @@
 """Initial states for a simulation, as z = (q, q̇) in SI units.
 
-Two ways to start, both expressed through the system's named coordinates:
+Ways to start, all expressed through the system's named coordinates (:func:`start_state`
+chooses among them as :func:`huygens_sync.simulate` does):
 
 * :func:`state_from_initial`: the ``[initial]`` table of a system file;
 * :func:`phase_start`: every pendulum on the reference limit cycle at a chosen phase, cases
@@ -18,7 +19,7 @@ from typing import Sequence
 import numpy as np
 
 from ..system.assemble import AssembledSystem
-from ..system.params import InitialState, InvalidSystemError, check_number
+from ..system.params import InitialState, InvalidSystemError, System, check_number
 from ..system.reference import ReferenceClock
 
 DEFAULT_PHASE_STEP_DEG = 18.0
@@ -71,3 +72,30 @@ def lagging_start(assembled: AssembledSystem, reference: ReferenceClock,
         raise InvalidSystemError("phases", f"needs one lag for every clock after the first "
                                            f"({others}) or one for all, got {len(lags)}")
     return phase_start(assembled, reference, [0.0] + [-lag for lag in lags])
+
+
+def start_state(system: System, assembled: AssembledSystem, *,
+                initial: InitialState | Sequence[float] | None = None,
+                phases: float | Sequence[float] | None = None) -> np.ndarray:
+    """The z a run (or a search for a locked state) starts from, by the rules of :func:`simulate`.
+
+    ``phases``: :func:`lagging_start` (one lag for all later clocks, or one each); else
+    ``initial`` (an InitialState, or z as 2n numbers in SI units); else the system's own
+    ``[initial]`` table; else :func:`phase_start`'s default, the clocks 18° apart.
+    """
+    reference = assembled.reference_clock
+    if initial is not None and phases is not None:
+        raise InvalidSystemError("phases", "give either an initial state or phases, not both")
+    if phases is not None:
+        return lagging_start(assembled, reference, [phases] if np.ndim(phases) == 0 else phases)
+    if initial is None:
+        initial = system.initial
+    if initial is None:
+        return phase_start(assembled, reference)
+    if isinstance(initial, InitialState):
+        return state_from_initial(initial, assembled)
+    z0 = np.array(initial, dtype=np.float64)
+    if z0.shape != (2 * assembled.size,) or not np.all(np.isfinite(z0)):
+        raise InvalidSystemError("initial", f"must be {2 * assembled.size} finite numbers "
+                                            f"(q, q̇ over {', '.join(assembled.coordinates)})")
+    return z0
