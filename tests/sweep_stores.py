@@ -71,3 +71,17 @@ def sweep_2d(seed=2):
     return make_sweep({"support.mass": (np.geomspace(0.1, 100.0, 4), "kg"),
                        "support.damping": (np.linspace(0.5, 1.5, 3), "N s/m")},
                       starts=(0.0, 90.0, 180.0), not_done=[(1, 2)], seed=seed)
+
+
+def written_store(path, *, starts: int | None = 3, two_d: bool = True):
+    """A small store written by the sweep runner (20 periods a run): 2 × 2 points and 3 starts,
+    or 2 points and the system's start."""
+    from huygens_sync.sweep import run_sweep, sweep_from_dict
+
+    axes = [{"parameter": "support.mass", "values": [40.0, 80.0]}]
+    if two_d:
+        axes.append({"parameter": "support.damping", "factor": [0.5, 1.0]})
+    spec = {"preset": "table1-sluggish", "periods": 20, "axis": axes} | (
+        {"starts": {"phases": starts}} if starts else {})
+    run_sweep(sweep_from_dict(spec), path, workers=1)
+    return path

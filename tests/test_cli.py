@@ -301,7 +301,7 @@ def test_sweep_refuses_a_changed_spec_unless_overwrite(monkeypatch, capsys, tmp_
     assert run(monkeypatch, capsys, "sweep", str(spec), "--out", str(store), "-w", "1")[0] == 0
     spec.write_text(SMALL_SWEEP.replace("periods = 60", "periods = 70"), encoding="utf-8")
     assert_one_line_error(*run(monkeypatch, capsys, "sweep", str(spec), "--out", str(store), "-w", "1"),
-                          "--out", "different")
+                          "--out: ", "different", "(--overwrite)")
     assert run(monkeypatch, capsys, "sweep", str(spec), "--out", str(store), "-w", "1", "--overwrite")[0] == 0
 
 

@@ -12,7 +12,7 @@ from matplotlib.colors import to_rgba  # noqa: E402
 from huygens_sync.plot import sweep_data as sd  # noqa: E402
 from huygens_sync.plot import sweep_maps as sm  # noqa: E402
 
-from sweep_stores import ZARR_V3_NOTE, make_sweep, sweep_1d, sweep_2d  # noqa: E402
+from sweep_stores import make_sweep, sweep_1d, sweep_2d, written_store  # noqa: E402
 
 
 @pytest.fixture
@@ -130,21 +130,17 @@ def test_plot_basins_2d_fraction_map(ax):
     assert ax.get_xscale() == "log" and ax.get_ylabel() == "support.damping (N s/m)"
 
 
-@ZARR_V3_NOTE
 @pytest.mark.parametrize("suffix, magic", [(".png", b"\x89PNG"), (".svg", b"<?xml"), (".pdf", b"%PDF")])
 def test_plot_sweep_file_from_a_zarr_store(tmp_path, suffix, magic):
-    store = tmp_path / "s.zarr"
-    sweep_2d().to_zarr(store)
+    store = written_store(tmp_path / "s.zarr")
     out = tmp_path / f"maps{suffix}"
     assert sm.plot_sweep_file(store, out) == out
     assert out.read_bytes().startswith(magic)
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["s.zarr", out.name])   # no temporary left
 
 
-@ZARR_V3_NOTE
 def test_plot_sweep_file_1d_single_start(tmp_path):
-    store = tmp_path / "one.zarr"
-    sweep_1d().to_zarr(store)
+    store = written_store(tmp_path / "one.zarr", starts=None, two_d=False)
     out = sm.plot_sweep_file(store, tmp_path / "one.PNG")
     assert out.read_bytes().startswith(b"\x89PNG")
 

@@ -23,7 +23,7 @@ import xarray as xr
 import huygens_sync as hs
 from huygens_sync.system.reference import reference_clock
 from huygens_sync.simulate.start import phase_start
-from huygens_sync.sweep import PHASES, STATES, VERDICTS, decode, run_sweep, runner, sweep_from_dict
+from huygens_sync.sweep import PHASES, STATES, VERDICTS, decode, run_sweep, runner, store, sweep_from_dict
 from huygens_sync.system.params import InvalidSystemError
 
 SPEC = {"preset": "table1-sluggish", "periods": 200,
@@ -96,7 +96,7 @@ def test_each_point_is_the_single_analysis_and_simulations(spec, reference):
 def test_store_layout(spec, reference):
     ds, _, path = reference
     assert dict(ds.sizes) == {"support.mass": 3, "clock.2.pendulum.length": 2, "start": 2, "clock": 2,
-                              "other_clock": 1}
+                              "other_clock": 1, "batch": 3}
     assert ds["support.mass"].attrs["units"] == "kg" and ds["clock.2.pendulum.length"].attrs["units"] == "m"
     np.testing.assert_array_equal(ds["clock.2.pendulum.length_factor"], [0.99, 1.01])
     assert "clock.2.pendulum.length_factor" in ds.coords and "start_phase_deg" in ds.coords
@@ -111,6 +111,11 @@ def test_store_layout(spec, reference):
     for name in ("frequency_ratio", "peak_speed_ratio", "stopped"):
         assert ds[name].dims == point + ("start", "clock")
     assert ds.locked.dtype == bool and ds.stopped.dtype == bool and ds.done.dtype == bool
+    # one checksum per batch (a row of support.mass): the hash of its results
+    assert ds.checksum.dims == ("batch",) and ds.checksum.dtype == np.uint64
+    for batch in range(3):
+        rows = ds.isel({"support.mass": slice(batch, batch + 1)})
+        assert int(ds.checksum[batch]) == store.checksum({v.name: rows[v.name].values for v in store.VARIABLES})
     for name, table in (("verdict", VERDICTS), ("predicted_phase", PHASES), ("state", STATES)):
         assert ds[name].dtype == np.int8
         assert list(ds[name].attrs["flag_values"]) == list(range(len(table)))
@@ -197,9 +202,9 @@ def test_a_store_of_another_spec_is_refused_unless_overwrite(spec, reference, tm
     path = tmp_path / "sweep.zarr"
     run_sweep(spec, path, workers=1)
     other = sweep_from_dict({**SPEC, "periods": 100})
-    with pytest.raises(InvalidSystemError, match="was made by a different sweep spec; use --overwrite") as caught:
+    with pytest.raises(store.OtherSpecError, match="was made by a different sweep spec") as caught:
         run_sweep(other, path, workers=1)
-    assert caught.value.path == "--out"
+    assert caught.value.path == "store"
     replaced = run_sweep(other, path, workers=1, overwrite=True)
     assert replaced.attrs["spec_hash"] == other.hash and replaced.attrs["periods"] == 100.0
     assert bool(replaced.done.all())
@@ -218,7 +223,7 @@ def test_paths_that_are_not_stores_are_refused(spec, tmp_path):
         for overwrite in (False, True):
             with pytest.raises(InvalidSystemError, match="is not a huygens-sync sweep store") as caught:
                 run_sweep(spec, tmp_path / name, workers=1, overwrite=overwrite)
-            assert caught.value.path == "--out"
+            assert caught.value.path == "store"
     assert (tmp_path / "dir.zarr" / "notes.txt").read_text() == "mine"
     (tmp_path / "empty.zarr").mkdir()
     assert bool(run_sweep(spec, tmp_path / "empty.zarr", workers=1).done.all())
@@ -228,12 +233,12 @@ def test_a_missing_directory_is_refused_before_any_work(spec, tmp_path, monkeypa
     monkeypatch.setattr(runner, "run_batch", lambda *a: pytest.fail("a batch ran"))
     with pytest.raises(InvalidSystemError, match="does not exist") as caught:
         run_sweep(spec, tmp_path / "no" / "sweep.zarr", workers=1)
-    assert caught.value.path == "--out"
+    assert caught.value.path == "store"
 
 
 def test_a_new_store_is_written_with_its_first_batch_and_a_write_failure_is_one_error(spec, tmp_path, monkeypatch):
     """The store appears with the first results (the workers start before it exists); a
-    store that cannot be created is the --out error, with nothing left behind."""
+    store that cannot be created is the store error, with nothing left behind."""
     seen = []
     real_batch = runner.run_batch
 
@@ -245,15 +250,13 @@ def test_a_new_store_is_written_with_its_first_batch_and_a_write_failure_is_one_
     run_sweep(spec, tmp_path / "new.zarr", workers=1, batch_size=2)
     assert seen == [False, True, True]
 
-    from huygens_sync.sweep import store
-
     def refuse(*args):
         raise PermissionError(13, "Permission denied")
 
     monkeypatch.setattr(store, "_create", refuse)
     with pytest.raises(InvalidSystemError, match="cannot write .*Permission denied") as caught:
         run_sweep(spec, tmp_path / "refused.zarr", workers=1)
-    assert caught.value.path == "--out"
+    assert caught.value.path == "store"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["new.zarr"]
 
 

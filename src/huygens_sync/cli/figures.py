@@ -59,7 +59,10 @@ def plot_command(
 
         if input_file is None:
             _fail("--input: plot sweep needs the sweep store (--input STORE.zarr)")
-        plot_sweep_file(input_file, out)
+        try:
+            plot_sweep_file(input_file, out)
+        except InvalidSystemError as error:
+            _fail(f"--input: {error.rule}" if error.path == "store" else str(error))
         typer.echo(f"wrote {out}")
         return
     if kind in PAPER_KINDS:

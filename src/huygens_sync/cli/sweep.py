@@ -28,6 +28,7 @@ def sweep_command(
     from .._progress import ProgressBar
     from ..sweep.runner import run_sweep
     from ..sweep.spec import load_sweep
+    from ..sweep.store import OtherSpecError
 
     if scheduler is not None and dask_local:
         _fail("--scheduler: give either --scheduler ADDRESS or --dask-local, not both")
@@ -43,7 +44,9 @@ def sweep_command(
         try:
             dataset = run_sweep(spec, out, workers=workers, scheduler="local" if dask_local else scheduler,
                                 overwrite=overwrite, progress=progress)
+        except OtherSpecError as error:
+            _fail(f"--out: {error.rule} (--overwrite)")
         except InvalidSystemError as error:
-            _fail(str(error))
+            _fail(f"--out: {error.rule}" if error.path == "store" else str(error))
     done = int(dataset["done"].sum())
     typer.echo(f"wrote {out}: {done} of {points} points done (open with xarray.open_zarr)")

@@ -260,7 +260,7 @@ def plot_basins(dataset, *, ax=None):
 def plot_sweep_file(path: str | os.PathLike, out_path: str | os.PathLike, *, start=None, dpi: int = 120) -> Path:
     """Draw the maps of the sweep store ``path`` to ``out_path`` (.png, .svg or .pdf by suffix).
 
-    The store is opened with ``xarray.open_zarr``.  The figure is :func:`plot_sweep` (with
+    The store is read with :func:`.sweep.store.load_store`, which checks it.  The figure is :func:`plot_sweep` (with
     ``start``), plus the :func:`plot_basins` panel when the sweep has more than one start
     (beside the 2-D maps, below the 1-D strips).  Written to a temporary file beside
     ``out_path`` and renamed, so a failed write leaves nothing half-written.
@@ -274,16 +274,20 @@ def plot_sweep_file(path: str | os.PathLike, out_path: str | os.PathLike, *, sta
     ------
     ValueError
         For another suffix (before the store is read), or a store :func:`plot_sweep` cannot draw.
+    InvalidSystemError
+        With path ``store``: not a huygens-sync sweep store, or a damaged one (the message
+        names the damaged batch or metadata file).
     """
     target = Path(out_path)
     suffix = target.suffix.lower()
     if suffix not in SAVE_SUFFIXES:
         raise ValueError(f"cannot save sweep maps to {target.name!r}: the suffix chooses the format, "
                          f"one of {', '.join(SAVE_SUFFIXES)}")
-    import xarray as xr
     from matplotlib.figure import Figure
 
-    with xr.open_zarr(path) as dataset:
+    from ..sweep.store import load_store
+
+    with load_store(path) as dataset:
         dims = sweep_axes(dataset)
         basins = dataset.sizes.get("start", 1) > 1
         one_d = len(dims) == 1

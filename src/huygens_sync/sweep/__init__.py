@@ -6,12 +6,13 @@
 >>> decode(ds, "state")                                      # doctest: +SKIP
 
 :mod:`.spec` reads and checks the sweep file, :mod:`.store` defines the store's layout and
-code tables, :mod:`.runner` computes the points (in this process, a process pool or Dask).
+code tables and reads a store back checked (:func:`load_store`), :mod:`.lock` keeps one writer
+per store, :mod:`.runner` computes the points (in this process, a process pool or Dask).
 """
 
 from .runner import run_batch, run_sweep
 from .spec import Axis, SweepSpec, load_sweep, sweep_from_dict, sweepable_parameters
-from .store import CATEGORIES, PHASES, STATES, VARIABLES, VERDICTS, decode
+from .store import CATEGORIES, PHASES, STATES, VARIABLES, VERDICTS, decode, load_store
 
 __all__ = ["Axis", "CATEGORIES", "PHASES", "STATES", "SweepSpec", "VARIABLES", "VERDICTS", "decode",
-           "load_sweep", "run_batch", "run_sweep", "sweep_from_dict", "sweepable_parameters"]
+           "load_store", "load_sweep", "run_batch", "run_sweep", "sweep_from_dict", "sweepable_parameters"]

@@ -30,6 +30,7 @@ from ..simulate.start import phase_start
 from ..system.assemble import assemble
 from ..system.params import InvalidSystemError, System, check_whole
 from .spec import SweepSpec
+from .lock import lock_store
 from .store import PHASES, STATES, VERDICTS, empty_results, open_store
 
 BATCHES_PER_WORKER = 4
@@ -50,7 +51,8 @@ def run_sweep(spec: SweepSpec, store_path: str | os.PathLike, *, workers: int | 
     spec : SweepSpec
     store_path : path
         The Zarr store (a directory, see :mod:`.store`).  Created if absent; resumed if made by
-        the same spec.
+        the same spec, computing again the batches not done or damaged.  One process writes a
+        store at a time (:func:`.lock.lock_store`): another is refused while this call runs.
     workers : int, optional
         Processes of the local pool (default: all cores); ``1`` runs in this process.  With
         ``scheduler="local"`` the number of Dask worker processes; with a scheduler address it
@@ -78,50 +80,52 @@ def run_sweep(spec: SweepSpec, store_path: str | os.PathLike, *, workers: int | 
     Raises
     ------
     InvalidSystemError
-        Bad options (path ``workers``, ``batch_size``, ``scheduler``), or a store path that is
-        not a sweep store or was made by a different spec (path ``--out``).
+        Bad options (path ``workers``, ``batch_size``, ``scheduler``); with path ``store``, a
+        store path that is not a sweep store, has damaged metadata or another writer, or (:class:`.store.OtherSpecError`) was made by a
+        different spec.
     """
     workers = None if workers is None else check_whole("workers", workers)
     batch_size = None if batch_size is None else check_whole("batch_size", batch_size)
     distributed = _distributed(scheduler) if scheduler is not None else None
-    client = cluster = None
-    try:
-        if distributed is not None and scheduler != "local":
-            client = _connect(distributed, scheduler)
-        slots = workers or (sum(client.nthreads().values()) if client is not None else _cores()) or 1
-        store = open_store(store_path, spec, rows=_rows(spec, batch_size, slots), overwrite=overwrite)
-        per_row = math.prod(spec.shape[1:])
-        pending = store.pending()
-        count = [spec.n_points - per_row * sum(stop - first for first, stop in pending)]
-        opened = []
+    with lock_store(store_path):
+        client = cluster = None
+        try:
+            if distributed is not None and scheduler != "local":
+                client = _connect(distributed, scheduler)
+            slots = workers or (sum(client.nthreads().values()) if client is not None else _cores()) or 1
+            store = open_store(store_path, spec, rows=_rows(spec, batch_size, slots), overwrite=overwrite)
+            per_row = math.prod(spec.shape[1:])
+            pending = store.pending()
+            count = [spec.n_points - per_row * sum(stop - first for first, stop in pending)]
+            opened = []
 
-        def finished(batch: tuple[int, int], results: dict[str, np.ndarray]) -> None:
-            store.write(*batch, results)
-            if not opened:      # now, while the workers are busy, rather than at the end
-                opened.append(_open_dataset(store.path))
-            count[0] += per_row * (batch[1] - batch[0])
-            if progress is not None:
-                progress(count[0], spec.n_points)
+            def finished(batch: tuple[int, int], results: dict[str, np.ndarray]) -> None:
+                store.write(*batch, results)
+                if not opened:      # now, while the workers are busy, rather than at the end
+                    opened.append(_open_dataset(store.path))
+                count[0] += per_row * (batch[1] - batch[0])
+                if progress is not None:
+                    progress(count[0], spec.n_points)
 
-        if pending and scheduler == "local":
-            cluster = distributed.LocalCluster(n_workers=min(slots, len(pending)), threads_per_worker=1,
-                                               processes=True, dashboard_address=None)
-            client = _connect(distributed, cluster)
-        if not pending:
-            pass
-        elif client is not None:
-            _run_dask(client, spec, pending, finished)
-        elif slots == 1 or len(pending) == 1:
-            for batch in pending:
-                finished(batch, run_batch(spec, *batch))
-        else:
-            _run_pool(spec, pending, min(slots, len(pending)), finished)
-    finally:
-        if client is not None:
-            client.close()
-        if cluster is not None:
-            cluster.close()
-    return opened[0] if opened else _open_dataset(store.path)
+            if pending and scheduler == "local":
+                cluster = distributed.LocalCluster(n_workers=min(slots, len(pending)), threads_per_worker=1,
+                                                   processes=True, dashboard_address=None)
+                client = _connect(distributed, cluster)
+            if not pending:
+                pass
+            elif client is not None:
+                _run_dask(client, spec, pending, finished)
+            elif slots == 1 or len(pending) == 1:
+                for batch in pending:
+                    finished(batch, run_batch(spec, *batch))
+            else:
+                _run_pool(spec, pending, min(slots, len(pending)), finished)
+        finally:
+            if client is not None:
+                client.close()
+            if cluster is not None:
+                cluster.close()
+        return opened[0] if opened else _open_dataset(store.path)
 
 
 def _open_dataset(path):

@@ -21,7 +21,9 @@ variable                   dimensions                  meaning
 ``frequency_ratio``        axes, start, clock          ω/ω_n over the window
 ``peak_speed_ratio``       axes, start, clock          mean post-firing speed / v_P
 ``stopped``                axes, start, clock          the clock stopped
+``firings``                axes, start, clock          escapement firings over the run (−1: none)
 ``done``                   axes                        the point's results are written
+``checksum``               batch                       64-bit hash of the batch's results
 =========================  ==========================  ==========================================
 
 Categorical variables are int8 codes with CF ``flag_values`` and ``flag_meanings``; code −1
@@ -29,11 +31,17 @@ Categorical variables are int8 codes with CF ``flag_values`` and ``flag_meanings
 refused (a clocklike mode overdamped).  :func:`decode` turns codes into names.  Every
 variable is chunked along the first axis only, in the same rows, so one batch of rows
 writes whole chunks once.  Attributes: ``spec_json``, ``spec_hash``, ``huygens_sync_version``.
+
+A batch counts as done when its ``done`` flags are set and its results hash to its
+``checksum`` (:meth:`SweepStore.fault`): a resumed sweep computes a damaged batch again, and
+:func:`load_store` refuses a store with one, naming it.  One process writes a store at a time
+(:func:`.lock.lock_store`).
 """
 
 from __future__ import annotations
 
 import asyncio
+import hashlib
 import os
 import shutil
 import tempfile
@@ -57,7 +65,7 @@ CATEGORIES = {"verdict": VERDICTS, "predicted_phase": PHASES, "state": STATES}
 STORE_MARK = "huygens-sync sweep"
 """Value of the ``huygens_sync_store`` attribute that marks a sweep store."""
 
-_FILL = {"f8": np.nan, "i1": -1, "i2": 0, "i4": -1, "bool": False}
+_FILL = {"f8": np.nan, "i1": -1, "i2": 0, "i4": -1, "u8": 0, "bool": False}
 _NO_VALUE = "code -1: no value (not computed yet, or the theory refused the point: a clocklike mode is overdamped)"
 
 
@@ -131,11 +139,31 @@ def _require_zarr() -> None:
     except (PackageNotFoundError, ValueError):
         major = 0
     if major < 3:
-        raise InvalidSystemError("--out", "a sweep store needs zarr ≥ 3 (pip install 'zarr>=3')")
+        raise InvalidSystemError("store", "a sweep store needs zarr ≥ 3 (pip install 'zarr>=3')")
 
 
 def _batches(total_rows: int, rows: int) -> list[tuple[int, int]]:
     return [(first, min(first + rows, total_rows)) for first in range(0, total_rows, rows)]
+
+
+def checksum(results: dict[str, np.ndarray]) -> int:
+    """A 64-bit hash (BLAKE2b) of one batch's results, every variable of :data:`VARIABLES` in
+    order, NaN counted as one value (zarr may store an all-NaN chunk as its fill value)."""
+    digest = hashlib.blake2b(digest_size=8)
+    for v in VARIABLES:
+        values = np.ascontiguousarray(results[v.name], dtype=v.dtype)
+        if values.dtype.kind == "f":
+            values = np.where(np.isnan(values), np.nan, values)
+        digest.update(values.tobytes())
+    return int.from_bytes(digest.digest(), "little")
+
+
+class OtherSpecError(InvalidSystemError):
+    """The store was made by a different sweep spec (or an older layout): overwriting replaces it."""
+
+
+NOT_DONE = "not done"
+"""What :meth:`SweepStore.fault` says of a batch not computed yet."""
 
 
 @dataclass(frozen=True)
@@ -147,9 +175,11 @@ class SweepStore:
     rows: int
 
     @classmethod
-    def open(cls, zarr, path: Path) -> SweepStore:
-        group = zarr.open_group(path, mode="r+", use_consolidated=False)
-        arrays = {v.name: group[v.name] for v in VARIABLES} | {"done": group["done"]}
+    def open(cls, zarr, path: Path, group) -> SweepStore:
+        """The store of ``group`` (opened at ``path``); a missing or damaged array's metadata
+        is an :class:`InvalidSystemError` naming its ``zarr.json``."""
+        arrays = {name: _metadata(path / name, lambda: group[name])
+                  for name in (*(v.name for v in VARIABLES), "done", "checksum")}
         return cls(path, arrays, int(arrays["done"].chunks[0]))
 
     @property
@@ -157,39 +187,63 @@ class SweepStore:
         """(first, stop) rows of the first axis of each batch, in order."""
         return _batches(self.arrays["done"].shape[0], self.rows)
 
-    def pending(self) -> list[tuple[int, int]]:
-        """The batches not all done; a chunk that cannot be read (cut short or corrupted by a
-        kill) is not done."""
+    def fault(self, first: int, stop: int) -> str | None:
+        """None if the batch of rows ``first:stop`` is done and its results match its checksum;
+        else what is wrong: :data:`NOT_DONE`, or the damage, in words."""
         try:
-            done = self.arrays["done"][...]
-            return [(first, stop) for first, stop in self.batches if not done[first:stop].all()]
+            done = self.arrays["done"][first:stop]
+        except Exception:   # zarr and its codecs raise many kinds for a damaged chunk
+            return "its done flags cannot be read"
+        results = {}
+        for v in VARIABLES:
+            try:
+                results[v.name] = self.arrays[v.name][first:stop]
+            except Exception:
+                return f"its {v.name} chunk cannot be read"
+        if not done.any():
+            return NOT_DONE
+        if not done.all():
+            return "only some of its points are marked done"
+        try:
+            stored = int(self.arrays["checksum"][first // self.rows])
         except Exception:
-            return [batch for batch in self.batches if not self._is_done(*batch)]
+            return "its checksum cannot be read"
+        return None if stored == checksum(results) else "its results do not match its checksum"
 
-    def _is_done(self, first: int, stop: int) -> bool:
-        try:
-            return bool(np.all(self.arrays["done"][first:stop]))
-        except Exception:
-            return False
+    def pending(self) -> list[tuple[int, int]]:
+        """The batches not done, or damaged (recomputed when the sweep resumes)."""
+        return [batch for batch in self.batches if self.fault(*batch) is not None]
+
+    def check(self) -> None:
+        """Raise an :class:`InvalidSystemError` naming the first damaged batch, if any."""
+        batches, axis = self.batches, self.arrays["done"].metadata.dimension_names[0]
+        for number, (first, stop) in enumerate(batches, 1):
+            fault = self.fault(first, stop)
+            if fault not in (None, NOT_DONE):
+                raise InvalidSystemError("store", f"{self.path}: batch {number} of {len(batches)} "
+                                                  f"({axis}[{first}:{stop}]) is damaged: {fault}; "
+                                                  f"run the sweep again to compute it again")
 
     def write(self, first: int, stop: int, results: dict[str, np.ndarray]) -> None:
-        """Write a batch's results (whole chunks, every variable at once), then its ``done`` flags."""
-        _write_together([(self.arrays[v.name], results[v.name]) for v in VARIABLES], slice(first, stop))
-        self.arrays["done"][first:stop] = True
+        """Write a batch's results and checksum (whole chunks, all at once), then its ``done`` flags."""
+        rows, number = slice(first, stop), first // self.rows
+        _write_together([(self.arrays[v.name], rows, results[v.name]) for v in VARIABLES]
+                        + [(self.arrays["checksum"], number, checksum(results))])
+        self.arrays["done"][rows] = True
 
 
-def _write_together(writes: list, rows: slice) -> None:
-    """``array[rows] = values`` for every pair, concurrently on zarr's event loop: half the CPU
-    of one write after another, which this process takes from the sweep's workers."""
+def _write_together(writes: list) -> None:
+    """``array[where] = values`` for every triple, concurrently on zarr's event loop: half the
+    CPU of one write after another, which this process takes from the sweep's workers."""
     try:
         from zarr.core.sync import sync
     except ImportError:     # zarr moved its internals: one after another
-        for array, values in writes:
-            array[rows] = values
+        for array, where, values in writes:
+            array[where] = values
         return
 
     async def together():
-        await asyncio.gather(*(array.async_array.setitem(rows, values) for array, values in writes))
+        await asyncio.gather(*(array.async_array.setitem(where, values) for array, where, values in writes))
 
     sync(together())
 
@@ -213,14 +267,15 @@ class NewStore:
             try:
                 _create(zarr, self.path, self.spec, self.rows)
             except OSError as error:
-                raise InvalidSystemError("--out", f"cannot write {self.path}: {error.strerror or error}") from None
-            self._store = SweepStore.open(zarr, self.path)
+                raise InvalidSystemError("store", f"cannot write {self.path}: {error.strerror or error}") from None
+            self._store = SweepStore.open(zarr, self.path, zarr.open_group(self.path, mode="r+",
+                                                                          use_consolidated=False))
         self._store.write(first, stop, results)
 
 
 def open_store(path: str | os.PathLike, spec: SweepSpec, *, rows: int,
                overwrite: bool = False) -> SweepStore | NewStore:
-    """Open the store at ``path`` for ``spec``, or plan a new one.
+    """Open the store at ``path`` for ``spec``, or plan a new one (inside :func:`.lock.lock_store`).
 
     Parameters
     ----------
@@ -238,35 +293,73 @@ def open_store(path: str | os.PathLike, spec: SweepSpec, *, rows: int,
 
     Raises
     ------
+    OtherSpecError
+        The store was made by another spec (without ``overwrite``).
     InvalidSystemError
-        With path ``--out``: the path is not a sweep store, or was made by another spec, or
-        its directory does not exist.
+        With path ``store``: the path is not a sweep store, or its metadata is damaged.
     """
     _require_zarr()
     path = Path(path)
     if path.exists() and not (path.is_dir() and not any(path.iterdir())):
         import zarr
 
-        group = _existing_group(zarr, path)
+        group = _existing_group(zarr, path, "r+")
         if group is None:
-            raise InvalidSystemError("--out", f"{path} exists and is not a huygens-sync sweep store; "
+            raise InvalidSystemError("store", f"{path} exists and is not a huygens-sync sweep store; "
                                               f"refusing to touch it")
-        if group.attrs.get("spec_hash") == spec.hash:
-            return SweepStore.open(zarr, path)
+        if group.attrs.get("spec_hash") == spec.hash and "checksum" in group:
+            return SweepStore.open(zarr, path, group)
         if not overwrite:
-            raise InvalidSystemError("--out", f"{path} was made by a different sweep spec; use --overwrite "
-                                              f"to replace it, or choose another path")
-    if not path.parent.is_dir():
-        raise InvalidSystemError("--out", f"directory {path.parent} does not exist")
+            raise OtherSpecError("store", f"{path} was made by a different sweep spec (or an older huygens-sync); "
+                                          f"choose another path, or overwrite it")
     return NewStore(path, spec, rows)
 
 
-def _existing_group(zarr, path: Path):
+def load_store(path: str | os.PathLike):
+    """The sweep store at ``path`` read into memory, after checking every batch.
+
+    Returns
+    -------
+    xarray.Dataset
+        What ``xarray.open_zarr(path, chunks=None).load()`` gives.
+
+    Raises
+    ------
+    InvalidSystemError
+        With path ``store``: the path is not a sweep store, a ``zarr.json`` is damaged, or a
+        batch is damaged (a chunk cannot be read, or the batch's results do not match its
+        checksum): the message names the first such batch and its rows.
+    """
+    _require_zarr()
+    import xarray as xr
+    import zarr
+
+    path = Path(path)
+    group = _existing_group(zarr, path, "r")
+    if group is None:
+        raise InvalidSystemError("store", f"{path} is not a huygens-sync sweep store")
+    SweepStore.open(zarr, path, group).check()
     try:
-        group = zarr.open_group(path, mode="r+", use_consolidated=False)
-        return group if group.attrs.get("huygens_sync_store") == STORE_MARK and "done" in group else None
-    except Exception:
+        return xr.open_zarr(path, chunks=None).load()
+    except Exception as error:  # a coordinate's chunk, say: not covered by the batches' checksums
+        raise InvalidSystemError("store", f"cannot read {path}: {error}") from None
+
+
+def _metadata(node: Path, open_node):
+    """``open_node()``, or a clear error naming ``node``'s ``zarr.json``."""
+    try:
+        return open_node()
+    except Exception as error:  # JSONDecodeError, KeyError, ValueError… by what is wrong in it
+        raise InvalidSystemError("store", f"{node / 'zarr.json'} is missing or damaged "
+                                          f"({type(error).__name__}: {error})") from None
+
+
+def _existing_group(zarr, path: Path, mode: str):
+    """The Zarr group of the sweep store at ``path``, None if it is not one."""
+    if not (path / "zarr.json").is_file():
         return None
+    group = _metadata(path, lambda: zarr.open_group(path, mode=mode, use_consolidated=False))
+    return group if group.attrs.get("huygens_sync_store") == STORE_MARK else None
 
 
 def _create(zarr, path: Path, spec: SweepSpec, rows: int) -> None:
@@ -277,12 +370,13 @@ def _create(zarr, path: Path, spec: SweepSpec, rows: int) -> None:
     try:
         group = zarr.open_group(temporary / "store", mode="w", zarr_format=3)
         axes = tuple(axis.parameter for axis in spec.axes)
-        sizes = _extra_sizes(spec)
+        sizes = _extra_sizes(spec) | {"batch": len(_batches(spec.shape[0], rows))}
         coordinates = []
 
-        def array(name, dims, values=None, *, dtype="f8", attrs, chunked=False):
+        def array(name, dims, values=None, *, dtype="f8", attrs, chunk=None):
+            """``chunk``: the chunks' length along the first dimension (default: all of it)."""
             shape = tuple(len(spec.axes[axes.index(d)]) if d in axes else sizes[d] for d in dims)
-            chunks = tuple(max(1, rows if chunked and k == 0 else size) for k, size in enumerate(shape))
+            chunks = tuple(max(1, chunk if chunk and k == 0 else size) for k, size in enumerate(shape))
             target = group.create_array(name, shape=shape, chunks=chunks, dtype=dtype, fill_value=_FILL[dtype],
                                         dimension_names=dims, attributes=attrs)
             if values is not None:
@@ -308,9 +402,11 @@ def _create(zarr, path: Path, spec: SweepSpec, rows: int) -> None:
             if v.name in CATEGORIES:
                 attrs.update(flag_values=list(range(len(CATEGORIES[v.name]))),
                              flag_meanings=" ".join(CATEGORIES[v.name]), comment=_NO_VALUE)
-            array(v.name, (*axes, *v.extra), dtype=v.dtype, attrs=attrs, chunked=True)
+            array(v.name, (*axes, *v.extra), dtype=v.dtype, attrs=attrs, chunk=rows)
         array("done", axes, dtype="bool", attrs={"units": "", "long_name": "results of the point are written"},
-              chunked=True)
+              chunk=rows)
+        array("checksum", ("batch",), dtype="u8", chunk=1,
+              attrs={"units": "", "long_name": "BLAKE2b-64 of the batch's results (0: not written)"})
         group.attrs.update({
             "title": "huygens-sync parameter sweep", "huygens_sync_store": STORE_MARK,
             "spec_json": spec.to_json(), "spec_hash": spec.hash, "huygens_sync_version": __version__,
