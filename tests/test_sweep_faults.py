@@ -6,6 +6,9 @@ stderr of the command line, the lock as the OS reports it, and the process table
 
 from __future__ import annotations
 
+import os
+import random
+import signal
 import subprocess
 import sys
 import time
@@ -20,7 +23,19 @@ from huygens_sync.system.params import InvalidSystemError
 from test_cli import assert_one_line_error, run
 from test_sweep_runner import SPEC, assert_same_store
 
+CI = os.environ.get("CI") == "true"
+PROC = Path("/proc")
+needs_proc = pytest.mark.skipif(not (PROC / "self" / "stat").exists(), reason="reads the process table in /proc")
 
+LONG_SPEC = """preset = "table1-sluggish"
+periods = 20000
+[[axis]]
+parameter = "support.mass"
+values = [40.0, 60.0, 80.0, 100.0]
+[starts]
+phases = 64
+"""
+"""Four batches of 64 runs of 20000 periods: each keeps a worker busy for seconds."""
 
 
 @pytest.fixture(scope="module")
@@ -42,9 +57,12 @@ def finished(spec, tmp_path):
     return path
 
 
-def cli(*args: str, **options) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "huygens_sync.cli", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, **options)
+def cli(*args: str, prelude: str = "", **options) -> subprocess.Popen:
+    """``huygens-sync ARGS`` in a new process, after running ``prelude`` there if given."""
+    command = ["-c", f"import sys\n{prelude}\nfrom huygens_sync.cli import main\nsys.exit(main())"] if prelude \
+        else ["-m", "huygens_sync.cli"]
+    return subprocess.Popen([sys.executable, *command, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, **options)
 
 
 def write_spec(folder: Path, text: str, name: str = "spec.toml") -> Path:
@@ -163,3 +181,97 @@ def test_a_second_writer_is_refused_whatever_its_spec_and_a_killed_writer_leaves
     out, err = after.communicate(timeout=60)
     assert after.returncode == 0 and err == "" and "2 of 2 points done" in out, err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["first.toml", "s.zarr", "second.toml", "started"]
+
+
+# ---- item 6: no orphans --------------------------------------------------------------------
+
+def children_of(pid: int) -> set[int]:
+    """Live (not zombie) processes whose parent is ``pid``."""
+    found = set()
+    for stat in PROC.glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue            # gone meanwhile
+        if int(fields[1]) == pid and fields[0] != "Z":
+            found.add(int(stat.parent.name))
+    return found
+
+
+def alive(pid: int) -> bool:
+    try:
+        return (PROC / str(pid) / "stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except (OSError, IndexError):
+        return False
+
+
+@needs_proc
+@pytest.mark.slow
+@pytest.mark.parametrize("how", ["SIGKILL", "SIGTERM (a timeout)", "SIGINT to the group (Ctrl-C)",
+                                 "SIGKILL, no parent-death signal (the watching thread)"])
+def test_no_worker_outlives_the_sweep(tmp_path, how):
+    spec_file = write_spec(tmp_path, LONG_SPEC)
+    watched = "from huygens_sync.sweep import runner\nrunner._kill_with_parent = lambda: False"
+    parent = cli("sweep", str(spec_file), "--out", str(tmp_path / "s.zarr"), "-w", "2", "-q",
+                 prelude=watched if "watching" in how else "", start_new_session=True)
+    try:
+        deadline, workers = time.monotonic() + 60, set()
+        while len(workers) < 2 and parent.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+            workers = children_of(parent.pid)
+        assert len(workers) == 2, parent.stderr.read() if parent.poll() is not None else "no workers"
+        time.sleep(0.5)         # in the middle of their first batches
+        if how.startswith("SIGINT"):
+            os.killpg(parent.pid, signal.SIGINT)
+        else:
+            os.kill(parent.pid, getattr(signal, how.split()[0].rstrip(",")))
+        parent.wait(timeout=30)
+        deadline = time.monotonic() + 3.0
+        while any(map(alive, workers)) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        left = {pid for pid in workers if alive(pid)}
+    finally:
+        parent.kill()
+        parent.wait()
+    for pid in left:            # (so that a failure does not leave them burning the machine)
+        os.kill(pid, signal.SIGKILL)
+    assert not left, f"workers still running 3 s after the sweep ended ({how})"
+
+
+# ---- kills at random moments ---------------------------------------------------------------
+
+KILLED_SPEC = """preset = "table1-sluggish"
+periods = 3000
+[[axis]]
+parameter = "support.mass"
+values = { start = 30.0, stop = 300.0, num = 16, scale = "log" }
+[starts]
+phases = 4
+"""
+"""Eight batches of two rows on two workers, a few seconds in all."""
+
+
+@pytest.mark.slow
+def test_killed_at_random_moments_then_resumed_gives_the_uninterrupted_store(tmp_path):
+    spec_file = write_spec(tmp_path, KILLED_SPEC)
+    command = ("sweep", str(spec_file), "-w", "2", "-q", "--out")
+    started = time.monotonic()
+    whole = cli(*command, str(tmp_path / "whole.zarr"))
+    assert whole.wait(timeout=300) == 0, whole.stderr.read()
+    seconds = time.monotonic() - started
+    seed = random.randrange(2**32)
+    moments = sorted(random.Random(seed).uniform(0.0, seconds) for _ in range(2 if CI else 5))
+    store = tmp_path / "killed.zarr"
+    for moment in moments:
+        killed = cli(*command, str(store))
+        try:
+            killed.wait(timeout=moment)
+        except subprocess.TimeoutExpired:
+            killed.send_signal(signal.SIGKILL)
+        killed.wait()
+        assert killed.returncode in (0, -signal.SIGKILL), (seed, killed.stderr.read())
+    resumed = cli(*command, str(store))
+    assert resumed.wait(timeout=300) == 0, (seed, resumed.stderr.read())
+    assert_same_store(xr.open_zarr(tmp_path / "whole.zarr", chunks=None).load(),
+                      xr.open_zarr(store, chunks=None).load())
+

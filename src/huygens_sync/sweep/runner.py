@@ -13,11 +13,14 @@ per core, forked after compiling the simulation kernel here), or on Dask
 
 from __future__ import annotations
 
+import ctypes
 import math
 import multiprocessing
 import os
 import signal
 import sys
+import threading
+import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Callable
 
@@ -87,7 +90,7 @@ def run_sweep(spec: SweepSpec, store_path: str | os.PathLike, *, workers: int | 
     workers = None if workers is None else check_whole("workers", workers)
     batch_size = None if batch_size is None else check_whole("batch_size", batch_size)
     distributed = _distributed(scheduler) if scheduler is not None else None
-    with lock_store(store_path):
+    with lock_store(store_path) as lock:
         client = cluster = None
         try:
             if distributed is not None and scheduler != "local":
@@ -119,7 +122,7 @@ def run_sweep(spec: SweepSpec, store_path: str | os.PathLike, *, workers: int | 
                 for batch in pending:
                     finished(batch, run_batch(spec, *batch))
             else:
-                _run_pool(spec, pending, min(slots, len(pending)), finished)
+                _run_pool(spec, pending, min(slots, len(pending)), finished, lock)
         finally:
             if client is not None:
                 client.close()
@@ -196,15 +199,16 @@ def _nan(value: float | None) -> float:
     return np.nan if value is None else float(value)
 
 
-def _run_pool(spec: SweepSpec, pending, processes: int, finished) -> None:
+def _run_pool(spec: SweepSpec, pending, processes: int, finished, lock: int) -> None:
     """A process pool, forked (where safe) after compiling the kernel here so that the children
     start with it compiled (and threadpoolctl with its libraries found: 40 ms the first time).
-    Ctrl-C reaches this process only; it stops the children."""
+    Ctrl-C reaches this process only; it stops the children, and they end with this process
+    however it ends (:func:`_start_worker`)."""
     with threadpool_limits(limits=1, user_api="blas"):
         simulate(spec.base, periods=2.0, trajectory_periods=0)
     fork = "fork" in multiprocessing.get_all_start_methods() and sys.platform != "darwin"
-    pool = ProcessPoolExecutor(max_workers=processes, initializer=signal.signal,
-                               initargs=(signal.SIGINT, signal.SIG_IGN),
+    pool = ProcessPoolExecutor(max_workers=processes, initializer=_start_worker,
+                               initargs=(os.getpid(), lock if fork else None),
                                mp_context=multiprocessing.get_context("fork" if fork else "spawn"))
     try:
         futures = {pool.submit(run_batch, spec, *batch): batch for batch in pending}
@@ -216,6 +220,40 @@ def _run_pool(spec: SweepSpec, pending, processes: int, finished) -> None:
         pool.shutdown(wait=False, cancel_futures=True)
         raise
     pool.shutdown(wait=True)    # (children left exiting in the background slow what comes next)
+
+
+PR_SET_PDEATHSIG = 1
+"""prctl(2) option: the signal the calling process gets when its parent ends (Linux)."""
+
+
+def _start_worker(parent: int, inherited_lock: int | None) -> None:
+    """Start a pool worker: leave Ctrl-C to the parent, close the parent's store lock (forked
+    children share it, and would hold it after the parent died), and end with the parent:
+    a parent-death signal on Linux, else a thread watching for the parent to go."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if inherited_lock is not None:
+        os.close(inherited_lock)
+    if not _kill_with_parent():
+        threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
+    if os.getppid() != parent:      # it ended before the signal was asked for
+        os._exit(1)
+
+
+def _kill_with_parent() -> bool:
+    """Ask Linux for SIGKILL when the parent ends; False where that cannot be had.  (The signal
+    comes when the forking *thread* ends: the one in :func:`run_sweep`, which outlives the pool.)"""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        return ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) == 0
+    except (OSError, AttributeError):
+        return False
+
+
+def _watch_parent(parent: int, interval: float = 0.5) -> None:
+    while os.getppid() == parent:
+        time.sleep(interval)
+    os._exit(1)
 
 
 def _distributed(scheduler):
