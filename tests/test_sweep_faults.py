@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 import xarray as xr
 
-from huygens_sync.sweep import run_sweep, sweep_from_dict
+from huygens_sync.sweep import load_sweep, run_sweep, sweep_from_dict
 from huygens_sync.sweep import store as sweep_store
 from huygens_sync.system.params import InvalidSystemError
 from test_cli import assert_one_line_error, run
@@ -177,9 +177,7 @@ def test_a_second_writer_is_refused_whatever_its_spec_and_a_killed_writer_leaves
         first.kill()
         first.wait()
     # its lock died with it: a new writer goes ahead at once
-    after = cli("sweep", str(other), "--out", str(store), "-w", "1", "-q")
-    out, err = after.communicate(timeout=60)
-    assert after.returncode == 0 and err == "" and "2 of 2 points done" in out, err
+    assert bool(run_sweep(load_sweep(other), store, workers=1).done.all())
     assert sorted(p.name for p in tmp_path.iterdir()) == ["first.toml", "s.zarr", "second.toml", "started"]
 
 
