@@ -260,9 +260,9 @@ def plot_basins(dataset, *, ax=None):
 def plot_sweep_file(path: str | os.PathLike, out_path: str | os.PathLike, *, start=None, dpi: int = 120) -> Path:
     """Draw the maps of the sweep store ``path`` to ``out_path`` (.png, .svg or .pdf by suffix).
 
-    The store is read with :func:`.sweep.store.load_store`, which checks it.  The figure is :func:`plot_sweep` (with
-    ``start``), plus the :func:`plot_basins` panel when the sweep has more than one start
-    (beside the 2-D maps, below the 1-D strips).  Written to a temporary file beside
+    The store is read, and checked, by :func:`.sweep.store.load_store`.  The figure is
+    :func:`plot_sweep` (with ``start``), plus the :func:`plot_basins` panel when the sweep has
+    more than one start (beside the 2-D maps, below the 1-D strips).  Written to a temporary file beside
     ``out_path`` and renamed, so a failed write leaves nothing half-written.
 
     Returns

@@ -84,8 +84,8 @@ def run_sweep(spec: SweepSpec, store_path: str | os.PathLike, *, workers: int | 
     ------
     InvalidSystemError
         Bad options (path ``workers``, ``batch_size``, ``scheduler``); with path ``store``, a
-        store path that is not a sweep store, has damaged metadata or another writer, or (:class:`.store.OtherSpecError`) was made by a
-        different spec.
+        store path that is not a sweep store, has damaged metadata, is being written by
+        another process, or (:class:`.store.OtherSpecError`) was made by a different spec.
     """
     workers = None if workers is None else check_whole("workers", workers)
     batch_size = None if batch_size is None else check_whole("batch_size", batch_size)

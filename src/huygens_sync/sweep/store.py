@@ -222,7 +222,7 @@ class SweepStore:
             if fault not in (None, NOT_DONE):
                 raise InvalidSystemError("store", f"{self.path}: batch {number} of {len(batches)} "
                                                   f"({axis}[{first}:{stop}]) is damaged: {fault}; "
-                                                  f"run the sweep again to compute it again")
+                                                  f"run the sweep again to recompute it")
 
     def write(self, first: int, stop: int, results: dict[str, np.ndarray]) -> None:
         """Write a batch's results and checksum (whole chunks, all at once), then its ``done`` flags."""
@@ -268,8 +268,7 @@ class NewStore:
                 _create(zarr, self.path, self.spec, self.rows)
             except OSError as error:
                 raise InvalidSystemError("store", f"cannot write {self.path}: {error.strerror or error}") from None
-            self._store = SweepStore.open(zarr, self.path, zarr.open_group(self.path, mode="r+",
-                                                                          use_consolidated=False))
+            self._store = SweepStore.open(zarr, self.path, _existing_group(zarr, self.path, "r+"))
         self._store.write(first, stop, results)
 
 
