@@ -1,7 +1,7 @@
 """Faults of a sweep (issue #10, items 4-6): kills, damaged stores, two writers, orphaned workers.
 
 Truths: the store of an uninterrupted run (every run is deterministic), the exit status and
-stderr of the command line, the lock as the OS reports it, and the process table (/proc).
+stderr of the command line, and the process table (/proc).
 """
 
 from __future__ import annotations
