@@ -292,8 +292,8 @@ def advance(matrix, cell_maps, cell, order, jumps, pendulum_index, min_speed,
                 first = 0.0
                 continue
             crossed = side[i] * xb < 0.0
-            # signs, not va·vb ≤ 0: the product of two tiny speeds of a decayed clock underflows
-            turning = min(va, vb) <= 0.0 <= max(va, vb) and not (va == 0.0 and vb == 0.0)
+            # the signs differ (not va·vb ≤ 0: two tiny speeds of a decayed clock underflow to 0)
+            turning = (va > 0.0) != (vb > 0.0) or (va < 0.0) != (vb < 0.0)
             if turning and not crossed and t + length < peak_from:
                 turning = _may_graze(side[i] * xa, side[i] * xb, side[i] * va, side[i] * vb, length, step)
             if not (crossed or turning):
