@@ -109,7 +109,7 @@ def _initial_side(a: np.ndarray, z: np.ndarray, p: int) -> int:
 
 
 def integrate(assembled, z0, t_end, *, min_speed=None, rtol=1e-12, atol=1e-12,
-              window=1e-12, max_step_fraction=1 / 40) -> OracleRun:
+              window=1e-12, max_step_fraction=1 / 40, max_step=None, method="DOP853") -> OracleRun:
     """Integrate the impulsive clock model from z0 (SI) at t = 0 to ``t_end``.
 
     Parameters
@@ -129,6 +129,11 @@ def integrate(assembled, z0, t_end, *, min_speed=None, rtol=1e-12, atol=1e-12,
         16 eps · t, the round-off of the roots, so that long runs keep the guarantee).
     max_step_fraction : float
         max_step as a fraction of :func:`shortest_period`.
+    max_step : float, optional
+        s, instead: for stiff systems, whose shortest period is that of a fast decaying mode
+        (a fraction of the shortest period of the modes that can make a pendulum cross).
+    method : str
+        solve_ivp's method; "Radau" (implicit, given the Jacobian A) for stiff systems.
     """
     a = first_order_matrix(assembled)
     n = a.shape[0] // 2
@@ -140,9 +145,11 @@ def integrate(assembled, z0, t_end, *, min_speed=None, rtol=1e-12, atol=1e-12,
     if min_speed is None:
         min_speed = np.zeros(n_clocks)
     min_speed = np.broadcast_to(np.asarray(min_speed, dtype=float), (n_clocks,))
-    max_step = max_step_fraction * shortest_period(assembled)
+    if max_step is None:
+        max_step = max_step_fraction * shortest_period(assembled)
     if not np.isfinite(max_step):
         max_step = np.inf
+    implicit = {} if method == "DOP853" else {"jac": a}
 
     def rhs(t, y):
         return a @ y
@@ -174,8 +181,8 @@ def integrate(assembled, z0, t_end, *, min_speed=None, rtol=1e-12, atol=1e-12,
             return event
 
         events = [make_event(pidx[i], sides[i]) for i in active]
-        sol = solve_ivp(rhs, (t0, t_end), z, method="DOP853", rtol=rtol, atol=atol,
-                        max_step=max_step, events=events or None, dense_output=True)
+        sol = solve_ivp(rhs, (t0, t_end), z, method=method, rtol=rtol, atol=atol,
+                        max_step=max_step, events=events or None, dense_output=True, **implicit)
         if not sol.success:
             raise RuntimeError(f"solve_ivp failed at t = {sol.t[-1]}: {sol.message}")
         if sol.status == 0:               # reached t_end without a crossing

@@ -6,12 +6,45 @@ The truths are the closed-form free decay of a fixed-pivot clock, and the solve_
 
 from __future__ import annotations
 
+import json
 import math
+import os
+import subprocess
+import sys
 from dataclasses import replace
 
 import numpy as np
+import pytest
 
 import huygens_sync as hs
+from huygens_sync.simulate.flow import make_flow
+from huygens_sync.simulate.run import COINCIDENCE
+from huygens_sync.simulate.start import phase_start
+
+from oracle import integrate
+
+
+def support_damped() -> hs.System:
+    """Table 1's identical clocks on a support damped by 10⁹ N·s/m: a real mode at −1.5e7 1/s."""
+    base = hs.preset("table1-identical")
+    return replace(base, support=replace(base.support, damping=1e9))
+
+
+def cases_damped() -> hs.System:
+    """Table 2's identical clocks with case pivots damped by 10⁹ N·s/m: modes at −8e6, −2e7 1/s."""
+    base = hs.preset("table2-identical")
+    return replace(base, clocks=tuple(replace(c, case=replace(c.case, c_pivot=1e9)) for c in base.clocks))
+
+
+def heavy_pendulums(alpha: float) -> hs.System:
+    """Table 1's identical clocks with pendulums of inertia (1 + α) m e²: they swing √α times
+    slower than the support, whose mode decays in seconds."""
+    base = hs.preset("table1-identical")
+    return replace(base, clocks=tuple(replace(c, pendulum=replace(c.pendulum, alpha=alpha)) for c in base.clocks))
+
+
+STIFF = {"support damping 1e9": support_damped, "case damping 1e9": cases_damped,
+         "alpha 1e20": lambda: heavy_pendulums(1e20)}
 
 
 def nearly_critical_clock() -> hs.System:
@@ -50,3 +83,59 @@ def test_clock_whose_free_decay_underflows_runs_to_the_end_like_the_closed_form(
     assert np.abs(run.final_state).max() < 1e-300                    # zero but for subnormal round-off
     clock = run.diagnostics.clocks[0]
     assert clock.stopped and clock.firings == 0
+
+
+# (2) Stiff systems: fast decaying modes split off ----------------------------------------------
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", STIFF)
+def test_stiff_system_crosses_like_the_oracle(name):
+    """The step is that of the pendulum modes, not of the fast decaying one (10⁵-10¹⁰ times
+    shorter), and every crossing is the oracle's: same count, clocks, firings, times to 1e-9
+    relative, speeds to 1e-7.  The oracle integrates with Radau (implicit) and a max_step of
+    1/40 of a reference period."""
+    system = STIFF[name]()
+    assembled = hs.assemble(system)
+    ref = assembled.reference_clock
+    flow = make_flow(assembled)
+    assert flow.split and flow.slow_step > 1e5 * flow.step
+    z0 = phase_start(assembled, ref, [0.0, 50.0])
+    periods = 2.3 if os.environ.get("CI") == "true" else 4.3
+    run = hs.simulate(system, periods=periods, initial=z0, trajectory_periods=0)
+    n = assembled.size
+    atol = np.concatenate([np.full(n, 1e-12 * ref.x_A), np.full(n, 1e-12 * ref.v_P)])
+    truth = integrate(assembled, z0, periods * ref.period, window=COINCIDENCE * ref.period, method="Radau",
+                      max_step=ref.period / 40, rtol=1e-12, atol=atol)
+
+    c = run.crossings
+    assert len(c) == len(truth.times) >= 4 * periods - 2
+    np.testing.assert_array_equal(c.clock, truth.clocks)
+    np.testing.assert_array_equal(c.fired, truth.fired)
+    np.testing.assert_allclose(c.time, truth.times, rtol=1e-9)
+    np.testing.assert_allclose(c.speed_before, np.abs(truth.velocity_before), rtol=1e-7)
+
+
+HANG_GUARD = """
+import json, sys
+from dataclasses import replace
+import huygens_sync as hs
+sys.path.insert(0, {tests!r})
+from test_stiff import STIFF
+runs = {{name: hs.simulate(build(), periods=300) for name, build in STIFF.items()}}
+print(json.dumps({{name: [len(run.crossings), run.firings] for name, run in runs.items()}}))
+"""
+
+
+@pytest.mark.slow
+def test_stiff_systems_run_300_periods_without_hanging():
+    """Each took 10⁸-10¹⁰ steps, hours, before; now 300 periods take well under 5 s each (a
+    generous 120 s guard on all three, numba loading from its cache), with a firing at every
+    crossing, about 2 clocks × 2 crossings × 300 periods."""
+    tests = os.path.dirname(os.path.abspath(__file__))
+    done = subprocess.run([sys.executable, "-c", HANG_GUARD.format(tests=tests)], capture_output=True,
+                          text=True, timeout=120, check=True)
+    counts = json.loads(done.stdout)
+    assert set(counts) == set(STIFF)
+    for name, (crossings, firings) in counts.items():
+        assert crossings == firings and abs(crossings / 1200 - 1) < 0.01, name
+

@@ -3,7 +3,9 @@
 One call of :func:`advance` runs a system from time ``t`` to ``t_stop`` (or until a record
 buffer is full) and updates the state in place.  Each pass of the loop:
 
-1. takes a step ``z ← Φ z`` (a shorter one at the end of the run);
+1. takes a step ``z ← Φ z`` (a shorter one at the end of the run), with the maps and series of
+   the plain flow for ``settle_time`` after the start and after each firing, and of the slow
+   regime after that (:mod:`.flow`: a stiff system's fast modes are then below round-off);
 2. looks at every pendulum i with its *side* ``side[i]`` = ±1 (which side of zero it is on):
    * a sign change of x_i against its side is a crossing inside the step;
    * a turning point inside the step (ẋ_i changes sign) that comes close to zero is examined
@@ -109,11 +111,12 @@ def _polish(series, row, lo, hi, f_lo, f_hi):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _build_series(matrix, z, series):
+def _build_series(matrix, z, series, shortcut):
     """series[k] = A^k z / k!: the Taylor coefficients of z(s) over one cell.
 
-    A = [[0, I], [·, ·]]: the upper half of A·w is the lower half of w, so only the lower
-    rows of A are multiplied out.
+    For A = [[0, I], [·, ·]] (``shortcut`` = n) the upper half of A·w is the lower half of w,
+    so only the lower rows of A are multiplied out; the slow regime's A P_s (``shortcut`` = 0)
+    is multiplied out in full.
     """
     size = z.shape[0]
     n = size // 2
@@ -121,9 +124,9 @@ def _build_series(matrix, z, series):
         series[0, j] = z[j]
     for k in range(1, series.shape[0]):
         scale = 1.0 / k
-        for i in range(n):
+        for i in range(shortcut):
             series[k, i] = series[k - 1, n + i] * scale
-        for i in range(n, size):
+        for i in range(shortcut, size):
             acc = 0.0
             for j in range(size):
                 acc += matrix[i, j] * series[k - 1, j]
@@ -131,7 +134,7 @@ def _build_series(matrix, z, series):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _cell_series(matrix, cell_maps, cell, z, s, series, w):
+def _cell_series(matrix, cell_maps, cell, shortcut, z, s, series, w):
     """Taylor series of the motion over the cell holding time ``s`` of the step; returns the
     cell's start time.  (``w`` is scratch: the exact state Φ_j z at the cell's start.)"""
     cells = cell_maps.shape[0] - 1
@@ -142,7 +145,7 @@ def _cell_series(matrix, cell_maps, cell, z, s, series, w):
         for k in range(size):
             acc += cell_maps[j, i, k] * z[k]
         w[i] = acc
-    _build_series(matrix, w, series)
+    _build_series(matrix, w, series, shortcut)
     return j * cell
 
 
@@ -155,7 +158,7 @@ def _row_at_cell(cell_maps, j, row, z):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _root(matrix, cell_maps, cell, z, row, lo, hi, f_lo, f_hi, series, w):
+def _root(matrix, cell_maps, cell, shortcut, z, row, lo, hi, f_lo, f_hi, series, w):
     """Where coordinate ``row`` of z(s) changes sign in [lo, hi]; fills ``series`` for its cell.
 
     Bisection over the cell boundaries inside (lo, hi) with exact values Φ_j z narrows the
@@ -179,14 +182,14 @@ def _root(matrix, cell_maps, cell, z, row, lo, hi, f_lo, f_hi, series, w):
             lo, f_lo, j_lo = mid * cell, f, mid + 1
         else:
             hi, f_hi, j_hi = mid * cell, f, mid - 1
-    start = _cell_series(matrix, cell_maps, cell, z, 0.5 * (lo + hi), series, w)
+    start = _cell_series(matrix, cell_maps, cell, shortcut, z, 0.5 * (lo + hi), series, w)
     return start + _polish(series, row, lo - start, hi - start, f_lo, f_hi), start
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _state_at(matrix, cell_maps, cell, z, s, series, w, out):
+def _state_at(matrix, cell_maps, cell, shortcut, z, s, series, w, out):
     """out = z(s) for 0 ≤ s ≤ one step, exact to round-off."""
-    start = _cell_series(matrix, cell_maps, cell, z, s, series, w)
+    start = _cell_series(matrix, cell_maps, cell, shortcut, z, s, series, w)
     r = s - start
     for j in range(out.shape[0]):
         value = 0.0
@@ -225,7 +228,8 @@ def _may_graze(xa, xb, va, vb, length, step):
 
 
 @njit(cache=True, nogil=True)
-def advance(matrix, cell_maps, cell, order, jumps, pendulum_index, min_speed,
+def advance(plain_matrix, plain_maps, plain_cell, order, slow_matrix, slow_maps, slow_cell, slow_order,
+            settle_time, jumps, pendulum_index, min_speed,
             window, peak_from, sample_times, z, side, clock, t_stop, t_end, counters,
             c_time, c_clock, c_direction, c_before, c_after, c_fired,
             p_time, p_clock, p_value, s_state):
@@ -233,15 +237,41 @@ def advance(matrix, cell_maps, cell, order, jumps, pendulum_index, min_speed,
     (exactly); returns the status.  Whole steps make the run independent of how a caller
     cuts it into calls.
 
-    ``cell_maps[j]`` = exp(A j·cell) for j = 0…J: a step is J cells, ``cell_maps[J]`` is Φ;
-    inside a cell the motion is the Taylor series of degree ``order``.  ``z`` (state),
-    ``side`` and ``clock`` are updated in place; ``clock`` = (t, carry) is the time as a
-    compensated (Kahan) sum, so that 10⁶ swings of small steps do not drift by the
-    round-off of each addition.  ``counters`` holds the number of crossings, peaks and
-    samples written so far and the index of the next sample time; records go to the
-    ``c_*``, ``p_*`` and ``s_state`` buffers.  The status is :data:`BUFFER_FULL` if the
-    call stopped early to let the caller empty a buffer.
+    ``plain_maps[j]`` = exp(A j·cell) for j = 0…J: a step is J cells, ``plain_maps[J]`` is Φ;
+    inside a cell the motion is the Taylor series of degree ``order``.  The ``slow_*``
+    arguments are the same for the slow regime of :mod:`.flow`, used from ``settle_time``
+    after the last firing on (the plain ones if ``settle_time`` is 0).  ``z`` (state),
+    ``side`` and ``clock`` are updated in place; ``clock`` = (t, carry, settle_until) holds
+    the time as a compensated (Kahan) sum, so that 10⁶ swings of small steps do not drift by
+    the round-off of each addition, and the time the plain maps are used until.
+    ``counters`` holds the number of crossings, peaks and samples written so far and the
+    index of the next sample time; records go to the ``c_*``, ``p_*`` and ``s_state``
+    buffers.  The status is :data:`BUFFER_FULL` if the call stopped early to let the caller
+    empty a buffer.
     """
+    n = z.shape[0] // 2
+    while clock[0] < t_stop:
+        if clock[0] < clock[2]:
+            status = _march(plain_matrix, plain_maps, plain_cell, n, order, True, settle_time, jumps,
+                            pendulum_index, min_speed, window, peak_from, sample_times, z, side, clock,
+                            t_stop, t_end, counters, c_time, c_clock, c_direction, c_before, c_after,
+                            c_fired, p_time, p_clock, p_value, s_state)
+        else:
+            status = _march(slow_matrix, slow_maps, slow_cell, n if settle_time == 0.0 else 0, slow_order,
+                            False, settle_time, jumps, pendulum_index, min_speed, window, peak_from,
+                            sample_times, z, side, clock, t_stop, t_end, counters, c_time, c_clock,
+                            c_direction, c_before, c_after, c_fired, p_time, p_clock, p_value, s_state)
+        if status == BUFFER_FULL:
+            return status
+    return REACHED_STOP
+
+
+@njit(cache=True, nogil=True)
+def _march(matrix, cell_maps, cell, shortcut, order, settling, settle_time, jumps, pendulum_index,
+           min_speed, window, peak_from, sample_times, z, side, clock, t_stop, t_end, counters,
+           c_time, c_clock, c_direction, c_before, c_after, c_fired, p_time, p_clock, p_value, s_state):
+    """:func:`advance` in one regime: the plain one (``settling``) until ``clock[2]``, the slow
+    one until the next firing; or to ``t_stop``, or until a buffer is full."""
     size = z.shape[0]
     n = size // 2
     clocks = pendulum_index.shape[0]
@@ -258,8 +288,9 @@ def advance(matrix, cell_maps, cell, order, jumps, pendulum_index, min_speed,
     before = np.empty(clocks)
     t = clock[0]
     carry = clock[1]
+    settle_until = clock[2]
 
-    while t < t_stop:
+    while t < t_stop and (t < settle_until or not settling):
         length = min(step, t_end - t)
         due = counters[3]
         while due < sample_times.shape[0] and sample_times[due] <= t + length:
@@ -268,6 +299,7 @@ def advance(matrix, cell_maps, cell, order, jumps, pendulum_index, min_speed,
                 or counters[2] + due - counters[3] > s_state.shape[0]):
             clock[0] = t
             clock[1] = carry
+            clock[2] = settle_until
             return BUFFER_FULL
         if length == step:
             for i in range(size):
@@ -276,7 +308,7 @@ def advance(matrix, cell_maps, cell, order, jumps, pendulum_index, min_speed,
                     acc += cell_maps[cells, i, j] * z[j]
                 z_new[i] = acc
         else:
-            _state_at(matrix, cell_maps, cell, z, length, series, w, z_new)
+            _state_at(matrix, cell_maps, cell, shortcut, z, length, series, w, z_new)
 
         first = np.inf
         best_start = 0.0
@@ -300,7 +332,7 @@ def advance(matrix, cell_maps, cell, order, jumps, pendulum_index, min_speed,
                 continue
             lo, hi, f_lo, f_hi = 0.0, length, xa, xb
             if turning:
-                s_peak, start = _root(matrix, cell_maps, cell, z, n + p, 0.0, length, va, vb, series, w)
+                s_peak, start = _root(matrix, cell_maps, cell, shortcut, z, n + p, 0.0, length, va, vb, series, w)
                 x_peak, _ = _polynomial(series, p, s_peak - start)
                 if side[i] * x_peak < 0.0:
                     hi, f_hi = s_peak, x_peak          # it crosses before turning back
@@ -313,7 +345,7 @@ def advance(matrix, cell_maps, cell, order, jumps, pendulum_index, min_speed,
                 estimate[i] = _hermite_root(xa, xb, va * length, vb * length) * length
                 continue
             if crossed:
-                crossing_at[i], start = _root(matrix, cell_maps, cell, z, p, lo, hi, f_lo, f_hi, series, w)
+                crossing_at[i], start = _root(matrix, cell_maps, cell, shortcut, z, p, lo, hi, f_lo, f_hi, series, w)
                 if crossing_at[i] < first:
                     first = crossing_at[i]
                     best_start = start
@@ -331,7 +363,7 @@ def advance(matrix, cell_maps, cell, order, jumps, pendulum_index, min_speed,
                 break
             p = pendulum_index[i]
             estimate[i] = np.inf
-            crossing_at[i], start = _root(matrix, cell_maps, cell, z, p, 0.0, length, z[p], z_new[p], series, w)
+            crossing_at[i], start = _root(matrix, cell_maps, cell, shortcut, z, p, 0.0, length, z[p], z_new[p], series, w)
             if crossing_at[i] < first:
                 first = crossing_at[i]
                 best_start = start
@@ -344,7 +376,7 @@ def advance(matrix, cell_maps, cell, order, jumps, pendulum_index, min_speed,
             if t + length >= peak_from:
                 _record_peaks(peak_at, peak_value, length, t, peak_from, counters, p_time, p_clock, p_value)
             if due > counters[3]:
-                _record_samples(matrix, cell_maps, cell, z, t, length, sample_times, counters,
+                _record_samples(matrix, cell_maps, cell, shortcut, z, t, length, sample_times, counters,
                                 s_state, series, w)
             for j in range(size):
                 z[j] = z_new[j]
@@ -358,7 +390,7 @@ def advance(matrix, cell_maps, cell, order, jumps, pendulum_index, min_speed,
             if t + first >= peak_from:
                 _record_peaks(peak_at, peak_value, first, t, peak_from, counters, p_time, p_clock, p_value)
             if due > counters[3]:
-                _record_samples(matrix, cell_maps, cell, z, t, first, sample_times, counters,
+                _record_samples(matrix, cell_maps, cell, shortcut, z, t, first, sample_times, counters,
                                 s_state, series, w)
             r = first - best_start
             for j in range(size):
@@ -391,8 +423,13 @@ def advance(matrix, cell_maps, cell, order, jumps, pendulum_index, min_speed,
             if c_time[k] != t:
                 break
             c_after[k] = abs(z[n + pendulum_index[c_clock[k]]])
+        if settle_time > 0.0:               # the firing excited the fast modes
+            settle_until = t + settle_time
+            if not settling:
+                break
     clock[0] = t
     clock[1] = carry
+    clock[2] = settle_until
     return REACHED_STOP
 
 
@@ -424,10 +461,11 @@ def _record_peaks(peak_at, peak_value, until, t, peak_from, counters, p_time, p_
 
 
 @njit(cache=True, nogil=True)
-def _record_samples(matrix, cell_maps, cell, z, t, until, sample_times, counters, s_state, series, w):
+def _record_samples(matrix, cell_maps, cell, shortcut, z, t, until, sample_times, counters, s_state,
+                    series, w):
     """Write the state at every sample time in (t, t + until]."""
     while counters[3] < sample_times.shape[0] and sample_times[counters[3]] <= t + until:
-        _state_at(matrix, cell_maps, cell, z, max(sample_times[counters[3]] - t, 0.0), series, w,
+        _state_at(matrix, cell_maps, cell, shortcut, z, max(sample_times[counters[3]] - t, 0.0), series, w,
                   s_state[counters[2]])
         counters[2] += 1
         counters[3] += 1
