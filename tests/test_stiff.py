@@ -17,9 +17,10 @@ import numpy as np
 import pytest
 
 import huygens_sync as hs
-from huygens_sync.simulate.flow import make_flow
-from huygens_sync.simulate.run import COINCIDENCE
+from huygens_sync.simulate.flow import STEP_ANGLE, make_flow
+from huygens_sync.simulate.run import COINCIDENCE, MAX_CROSSINGS, MAX_STEPS
 from huygens_sync.simulate.start import phase_start
+from huygens_sync.sweep.spec import MAX_RUNS, MAX_SWEEP_CROSSINGS, sweep_from_dict
 
 from oracle import integrate
 
@@ -139,3 +140,63 @@ def test_stiff_systems_run_300_periods_without_hanging():
     for name, (crossings, firings) in counts.items():
         assert crossings == firings and abs(crossings / 1200 - 1) < 0.01, name
 
+
+# (3) What is still too long is refused before it starts ---------------------------------------
+
+def estimate_in(message: str, before: str) -> float:
+    """The number just before ``before`` in an error message."""
+    return float(message.split(before)[0].split()[-1])
+
+
+def test_run_of_too_many_crossings_is_refused_with_the_estimate():
+    system = hs.preset("table1-sluggish")
+    with pytest.raises(hs.InvalidSystemError) as error:
+        hs.simulate(system, periods=1e20)
+    assert error.value.path == "periods"
+    assert estimate_in(error.value.rule, " crossings") == pytest.approx(2 * 2 * 1e20, rel=0.01)
+    assert f"{MAX_CROSSINGS:.0e}" in error.value.rule
+
+
+def test_system_whose_time_scales_cannot_be_split_is_refused_with_the_estimate():
+    """α = 1e203: the pendulums swing 10¹⁰¹ times slower than the support, further apart than
+    double precision can split (see flow); the plain step is 0.7/ρ, ρ the largest |λ| of A."""
+    system = heavy_pendulums(1e203)
+    assembled = hs.assemble(system)
+    assert not make_flow(assembled).split
+    rho = np.abs(np.linalg.eigvals(assembled.state_matrix)).max()
+    with pytest.raises(hs.InvalidSystemError) as error:
+        hs.simulate(system, periods=300)
+    assert error.value.path == "periods" and f"{MAX_STEPS:.0e}" in error.value.rule
+    steps = 300 * assembled.reference_clock.period * rho / STEP_ANGLE
+    assert estimate_in(error.value.rule, " marching steps") == pytest.approx(steps, rel=0.01)
+
+
+def test_cli_refuses_a_run_too_long_in_one_line():
+    done = subprocess.run([sys.executable, "-m", "huygens_sync.cli", "simulate", "--preset", "table1-sluggish",
+                           "--periods", "1e20"], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2
+    assert len(done.stderr.strip().splitlines()) == 1 and "periods" in done.stderr
+    assert "Traceback" not in done.stderr
+
+
+def sweep(periods: float = 100.0, nums=(10,), phases: int | None = None) -> dict:
+    axes = [{"parameter": name, "values": {"start": 1.0, "stop": 2.0, "num": num}}
+            for name, num in zip(("support.mass", "support.damping"), nums)]
+    return {"preset": "table1-sluggish", "periods": periods, "axis": axes,
+            **({"starts": {"phases": phases}} if phases else {})}
+
+
+@pytest.mark.parametrize("data, path, estimate", [
+    (sweep(nums=(10**9,)), "axis.1.values.num", 10**9),
+    (sweep(phases=10**6), "starts.phases", 10**6),
+    (sweep(nums=(1000, 1000)), "axis", 10**6),
+    (sweep(periods=1e5, nums=(100_000,)), "periods", 2 * 2 * 1e5 * 100_000),
+])
+def test_sweep_too_large_is_refused_before_its_grid_is_built(data, path, estimate):
+    """A grid of 10⁹ points, 10⁶ starts, 10⁶ runs, 4e10 crossings: refused with the estimate
+    (the grid is never allocated: 10⁹ values would be 8 GB)."""
+    with pytest.raises(hs.InvalidSystemError) as error:
+        sweep_from_dict(data)
+    assert error.value.path == path
+    assert str(estimate) in error.value.rule or f"{estimate:.3g}" in error.value.rule
+    assert str(MAX_RUNS) in error.value.rule or f"{MAX_SWEEP_CROSSINGS:.0e}" in error.value.rule

@@ -21,7 +21,7 @@ from ..system.assemble import AssembledSystem, assemble
 from ..system.params import InitialState, InvalidSystemError, System, check_number
 from .diagnostics import Diagnostics, LockTolerances, diagnose
 from .engine import run_flow
-from .flow import MAX_STEP_ANGLE, STEP_ANGLE, make_flow
+from .flow import MAX_STEP_ANGLE, STEP_ANGLE, Flow, make_flow
 from .record import CrossingRecord, PeakRecord
 from .start import lagging_start, phase_start, state_from_initial
 
@@ -30,6 +30,15 @@ COINCIDENCE = 1e-12
 
 TRAJECTORY_PERIODS = 200.0
 """By default the trajectory is sampled over the last this many periods of the run."""
+
+MAX_CROSSINGS = 1e8
+"""A run estimated to record more zero crossings is refused (about 3 GB of records)."""
+
+MAX_STEPS = 1e10
+"""A run estimated to take more marching steps is refused (about a quarter of an hour)."""
+
+MAX_SAMPLES = 1e8
+"""A trajectory of more samples is refused (1e8 samples of a 3-DOF state are 5 GB)."""
 
 
 @dataclass(frozen=True)
@@ -171,10 +180,14 @@ def simulate(system: System, *, periods: float, initial: InitialState | Sequence
 
     span = min(periods, TRAJECTORY_PERIODS if trajectory_periods is None else trajectory_periods)
     span = max(span, 0.0)
-    count = int(round(span * samples_per_period)) if samples_per_period > 0 else 0
+    count = round(span * samples_per_period) if samples_per_period > 0 else 0
+    if count > MAX_SAMPLES:
+        raise InvalidSystemError("samples_per_period", f"the trajectory would hold {count:.3g} samples, more "
+                                                       f"than the limit of {MAX_SAMPLES:.0e}")
     sample_times = np.linspace(t_end - span * reference.period, t_end, count + 1) if count else np.empty(0)
 
     flow = make_flow(assembled, step_angle=step_angle)
+    check_run_size(periods, system.n_clocks, flow, t_end)
     started = time.perf_counter()
     raw = run_flow(flow, z0, t_end,
                    min_speed=np.array([c.escapement.min_speed for c in system.clocks]),
@@ -190,6 +203,20 @@ def simulate(system: System, *, periods: float, initial: InitialState | Sequence
                       initial_state=z0, final_state=raw.final_state, crossings=raw.crossings,
                       peaks=raw.peaks, sample_times=raw.sample_times[: len(raw.samples)],
                       samples=raw.samples, diagnostics=diagnostics, elapsed=elapsed)
+
+
+def check_run_size(periods: float, clocks: int, flow: Flow | None = None, t_end: float = 0.0) -> None:
+    """Refuse a run estimated to exceed MAX_CROSSINGS (2 per clock and period) or, given its
+    ``flow`` and length ``t_end`` (s), MAX_STEPS; raises InvalidSystemError naming ``periods``."""
+    crossings = 2.0 * clocks * periods
+    if crossings > MAX_CROSSINGS:
+        raise InvalidSystemError("periods", f"{periods:.6g} periods would record about {crossings:.2g} "
+                                            f"crossings, more than the limit of {MAX_CROSSINGS:.0e}")
+    steps = 0.0 if flow is None else flow.estimated_steps(t_end, crossings)
+    if steps > MAX_STEPS:
+        raise InvalidSystemError("periods", f"{periods:.6g} periods would take about {steps:.2g} marching "
+                                            f"steps ({steps / periods:.2g} a period), more than the limit "
+                                            f"of {MAX_STEPS:.0e}")
 
 
 def _initial_state(system, assembled, reference, initial, phases) -> np.ndarray:

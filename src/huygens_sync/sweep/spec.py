@@ -36,6 +36,7 @@ from ..system.config import (_reject_unknown, _require_table, load_system, read_
                              system_to_toml)
 from ..system.params import InvalidSystemError, System, check_number, check_whole
 from ..system.presets import preset
+from ..simulate.run import check_run_size
 
 _TOP_KEYS = ("system", "preset", "description", "periods", "window_fraction", "axis", "starts")
 _AXIS_KEYS = ("parameter", "values", "factor")
@@ -44,6 +45,13 @@ _SI_UNITS = {"mass": "kg", "length": "m", "alpha": "", "c_pivot": "N·s/m", "c_a
              "impulse": "N·s", "offset": "m", "stiffness": "N/m", "damping": "N·s/m", "min_speed": "m/s"}
 SPEC_FORMAT = 1
 """Version of the :meth:`SweepSpec.to_dict` layout."""
+
+MAX_RUNS = 100_000
+"""A sweep of more simulated runs (grid points × starts) is refused before its grid is built."""
+
+MAX_SWEEP_CROSSINGS = 1e10
+"""A sweep estimated to record more crossings in all (2 per clock and period) is refused
+(about three hours of one core)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -187,6 +195,7 @@ def sweep_from_dict(data: dict[str, Any], base_dir: str | os.PathLike = ".") -> 
                                      f"duplicate: axis.{earlier} already sweeps {axis.parameter}")
         axes[axis.parameter] = axis
     starts = _starts(data["starts"], base) if "starts" in data else None
+    _check_size(base, periods, [len(axis) for axis in axes.values()], 1 if starts is None else len(starts))
     spec = SweepSpec(base=base, source=source, periods=periods, window_fraction=window,
                      axes=tuple(axes.values()), starts=starts)
     _check_grid(spec)
@@ -278,6 +287,8 @@ def _numbers(path: str, raw: Any) -> np.ndarray:
         _required(path, raw, ("start", "stop", "num"))
         start, stop = (check_number(f"{path}.{key}", raw[key]) for key in ("start", "stop"))
         num = check_whole(f"{path}.num", raw["num"])
+        if num > MAX_RUNS:
+            raise InvalidSystemError(f"{path}.num", f"{num} values, more than a sweep's limit of {MAX_RUNS} runs")
         scale = raw.get("scale", "linear")
         if scale not in ("linear", "log"):
             raise InvalidSystemError(f"{path}.scale", f"must be 'linear' or 'log', got {scale!r}")
@@ -303,6 +314,8 @@ def _starts(raw: Any, base: System) -> tuple[float, ...]:
     _reject_unknown("starts", raw, ("phases",))
     _required("starts", raw, ("phases",))
     phases = check_whole("starts.phases", raw["phases"])
+    if phases > MAX_RUNS:
+        raise InvalidSystemError("starts.phases", f"{phases} starts, more than a sweep's limit of {MAX_RUNS} runs")
     if base.n_clocks < 2:
         raise InvalidSystemError("starts.phases", "phase offsets need at least 2 clocks; the base system has 1")
     return tuple(360.0 * k / phases for k in range(phases))
@@ -333,6 +346,21 @@ def _copy_tables(data):
     if isinstance(data, list):
         return [_copy_tables(value) for value in data]
     return data
+
+
+def _check_size(base: System, periods: float, shape: list[int], starts: int) -> None:
+    """Refuse a sweep of more than MAX_RUNS runs or MAX_SWEEP_CROSSINGS crossings, or whose
+    runs are each too long for :func:`simulate`, before its grid is built."""
+    runs = math.prod(shape) * starts
+    if runs > MAX_RUNS:
+        raise InvalidSystemError("axis", f"{' × '.join(map(str, shape))} points × {starts} starts = {runs:.3g} "
+                                         f"runs, more than the limit of {MAX_RUNS}")
+    check_run_size(periods, base.n_clocks)
+    crossings = 2.0 * base.n_clocks * periods * runs
+    if crossings > MAX_SWEEP_CROSSINGS:
+        raise InvalidSystemError("periods", f"{runs} runs of {periods:.6g} periods would record about "
+                                            f"{crossings:.2g} crossings, more than the limit of "
+                                            f"{MAX_SWEEP_CROSSINGS:.0e}")
 
 
 def _check_grid(spec: SweepSpec) -> None:
