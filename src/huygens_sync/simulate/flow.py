@@ -216,8 +216,9 @@ def _fast_part(scaled: np.ndarray, cut: float) -> tuple[np.ndarray, ...]:
     With B = Q [[T11, T12], [0, T22]] Qᵀ (the modes decaying faster than ``cut`` in T11) and X
     solving T11 X − X T22 = −T12, the spectral projector on the fast modes is
     P_f = Q_f (Q_fᵀ − X Q_sᵀ) and exp(B t) P_f = Q_f exp(T11 t) (Q_fᵀ − X Q_sᵀ); the slow part
-    of B is B P_s = (Q_f X + Q_s) T22 Q_sᵀ.  Returns D Q_f, T11, (Q_fᵀ − X Q_sᵀ) D⁻¹ and
-    D B P_s D⁻¹ = A P_s.
+    of B is B P_s = B (Q_f X + Q_s) Q_sᵀ, multiplied out rather than taken as (Q_f X + Q_s) T22
+    Q_sᵀ, whose round-off ε‖A‖ cost 10⁻⁹ of the slow frequencies.  Returns D Q_f, T11,
+    (Q_fᵀ − X Q_sᵀ) D⁻¹ and D B P_s D⁻¹ = A P_s.
     """
     from scipy.linalg import matrix_balance, schur, solve_sylvester
 

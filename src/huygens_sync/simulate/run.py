@@ -180,7 +180,7 @@ def simulate(system: System, *, periods: float, initial: InitialState | Sequence
 
     span = min(periods, TRAJECTORY_PERIODS if trajectory_periods is None else trajectory_periods)
     span = max(span, 0.0)
-    count = round(span * samples_per_period) if samples_per_period > 0 else 0
+    count = int(round(span * samples_per_period)) if samples_per_period > 0 else 0
     if count > MAX_SAMPLES:
         raise InvalidSystemError("samples_per_period", f"the trajectory would hold {count:.3g} samples, more "
                                                        f"than the limit of {MAX_SAMPLES:.0e}")
