@@ -129,8 +129,7 @@ class Propagator:
         c_bufs, p_bufs, samples, no_samples = self._buffers
         parts = []
         while clock[0] < t_end:
-            kernel.advance(flow.matrix, flow.cell_maps, flow.cell, flow.taylor_order, flow.jumps,
-                           flow.pendulum_index, self.min_speed, self.window, math.inf, no_samples, z, side,
+            kernel.advance(*flow.kernel_arguments, self.min_speed, self.window, math.inf, no_samples, z, side,
                            clock, t_end, t_end, counters, *c_bufs, *p_bufs, samples)
             k = int(counters[0])
             parts.append((c_bufs[0][:k].copy(), c_bufs[1][:k].copy(), c_bufs[2][:k].copy(), c_bufs[5][:k].copy()))

@@ -73,9 +73,7 @@ def run_flow(flow: Flow, z0: np.ndarray, t_end: float, *, min_speed: np.ndarray,
     while clock[0] < t_end:
         t = clock[0]
         t_stop = t_end if t_end - t < 1.5 * chunk else t + chunk
-        kernel.advance(flow.matrix, flow.cell_maps, flow.cell, flow.taylor_order,
-                       flow.slow_matrix, flow.slow_cell_maps, flow.slow_cell, flow.slow_taylor_order,
-                       flow.settle_time, flow.jumps, flow.pendulum_index, min_speed, window, peak_from,
+        kernel.advance(*flow.kernel_arguments, min_speed, window, peak_from,
                        sample_times, z, side, clock, t_stop, t_end, counters, *c_bufs, *p_bufs, s_state)
         crossings.append(CrossingRecord(*(b[: counters[0]].copy() for b in c_bufs)))
         peaks.append(PeakRecord(*(b[: counters[1]].copy() for b in p_bufs)))

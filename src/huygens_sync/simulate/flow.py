@@ -113,6 +113,12 @@ class Flow:
         return self.cell * (len(self.cell_maps) - 1)
 
     @property
+    def kernel_arguments(self) -> tuple:
+        """The flow's leading arguments of :func:`.kernel.advance`, in its order."""
+        return (self.matrix, self.cell_maps, self.cell, self.taylor_order, self.slow_matrix, self.slow_cell_maps,
+                self.slow_cell, self.slow_taylor_order, self.settle_time, self.jumps, self.pendulum_index)
+
+    @property
     def slow_step(self) -> float:
         """h_s, s: the step of the slow regime."""
         return self.slow_cell * (len(self.slow_cell_maps) - 1)
