@@ -30,10 +30,17 @@ def test_agreement_logic():
              ("no-synchronization", "drifting"): "agree", ("no-synchronization", "stopped"): "agree",
              ("no-synchronization", "anti-phase"): "disagree", ("no-synchronization", "locked"): "disagree",
              ("no-synchronization", "running"): "uncertain", ("uncertain", "locked"): "uncertain",
-             ("uncertain", "drifting"): "uncertain", ("not-applicable", "stopped"): "uncertain",
+             ("uncertain", "drifting"): "uncertain", ("not-applicable", "stopped"): "disagree",
+             ("not-applicable", "running"): "agree",
              ("", "locked"): "", ("synchronize", ""): ""}
     verdicts, states = zip(*pairs)
     assert sd.agreement(verdicts, states).tolist() == list(pairs.values())
+    # the report's rows follow the same rule (it was written twice, and the copies disagreed)
+    from huygens_sync.report.theory_vs_simulation import TheoryVsSimulation
+    for (verdict, state), expected in pairs.items():
+        if verdict and state:
+            row = TheoryVsSimulation("case", "start", verdict, 1, "opposite", None, state, None, None, (), None)
+            assert row.agrees == {"agree": True, "disagree": False, "uncertain": None}[expected]
 
 
 def test_most_common_breaks_ties_in_flag_order_and_ignores_missing():

@@ -30,6 +30,7 @@ import scipy.linalg
 
 from ..system.assemble import AssembledSystem, assemble
 from ..system.params import InvalidSystemError, System, check_number
+from ..vocabulary import PendulumPhase
 
 ZERO_COMPONENT = 1e-8
 """A component smaller than this times the largest one counts as zero (signs, phases)."""
@@ -120,20 +121,20 @@ def mode_start(system: System, mode: int, *, energy: float = 1.0) -> np.ndarray:
     return np.concatenate([np.zeros(size), velocity])
 
 
-def pendulum_phase(components) -> str:
-    """``same``, ``opposite``, ``mixed``, ``single`` or ``none`` for a mode's pendulum components."""
+def pendulum_phase(components) -> PendulumPhase:
+    """The :class:`PendulumPhase` of a mode's pendulum components."""
     values = [float(c) for c in components]      # a handful: plain floats are quickest
     if not any(values):
-        return "none"
+        return PendulumPhase.NONE
     if len(values) == 1:
-        return "single"
+        return PendulumPhase.SINGLE
     threshold = ZERO_COMPONENT * max(abs(v) for v in values)
     signs = {(v > threshold) - (v < -threshold) for v in values}
     if signs == {1} or signs == {-1}:
-        return "same"
+        return PendulumPhase.SAME
     if len(values) == 2 and signs == {1, -1}:
-        return "opposite"
-    return "mixed"
+        return PendulumPhase.OPPOSITE
+    return PendulumPhase.MIXED
 
 
 def _first_positive(vectors: np.ndarray) -> np.ndarray:

@@ -25,6 +25,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ..vocabulary import PendulumPhase, Verdict
+
 
 @dataclass(frozen=True)
 class PredictionThresholds:
@@ -58,11 +60,11 @@ class Prediction:
 
     Attributes
     ----------
-    verdict : str
+    verdict : Verdict
         ``synchronize``, ``no-synchronization``, ``uncertain`` or ``not-applicable``.
     mode : int
         1-based number of the favoured clocklike mode (the one the ratios rest on).
-    pendulum_phase : str
+    pendulum_phase : PendulumPhase
         Its pendulum phase pattern (``same``, ``opposite``, ``mixed``, ``single``).
     decay_rate_ratio : float or None
         ω_decay[favoured] / min over the other modes; None for a one-mode system.
@@ -75,9 +77,9 @@ class Prediction:
         One sentence on why.
     """
 
-    verdict: str
+    verdict: Verdict
     mode: int
-    pendulum_phase: str
+    pendulum_phase: PendulumPhase
     decay_rate_ratio: float | None
     speed_ratio: float | None
     min_pendulum_speed: float | None
@@ -117,13 +119,13 @@ def predict(*, decay_ratios: np.ndarray, clocklike: tuple[bool, ...], pendulum_p
     speed_ratio = _ratio(mean_speed[favoured], max(rivals)) if rivals else None
     name = f"mode {favoured + 1} ({_phase_words(pendulum_phase[favoured])})"
 
-    def made(verdict: str, reason: str) -> Prediction:
+    def made(verdict: Verdict, reason: str) -> Prediction:
         return Prediction(verdict=verdict, mode=favoured + 1, pendulum_phase=pendulum_phase[favoured],
                           decay_rate_ratio=decay_ratio, speed_ratio=speed_ratio,
                           min_pendulum_speed=min_speed, reason=reason)
 
     if len(clock_modes) == 1:
-        return made("not-applicable", f"one clock has nothing to synchronize; constrained to its clocklike "
+        return made(Verdict.NOT_APPLICABLE, f"one clock has nothing to synchronize; constrained to its clocklike "
                                       f"{name} its pendulum swings at {_speed(min_speed)} v_P")
     decay_ok = decay_ratio is not None and decay_ratio <= thresholds.decay_ratio
     speed_ok = speed_ratio is not None and speed_ratio >= thresholds.speed_ratio
@@ -134,21 +136,21 @@ def predict(*, decay_ratios: np.ndarray, clocklike: tuple[bool, ...], pendulum_p
                      f"below the restart threshold {thresholds.restart_speed:g}")
     if decay_ok and speed_ok:
         if restart_risk:
-            return made("uncertain", f"friction and escapements favour {name} ({decay_words}, "
+            return made(Verdict.UNCERTAIN, f"friction and escapements favour {name} ({decay_words}, "
                                      f"{speed_words}){restart_words}")
-        return made("synchronize", f"{name} decays markedly slower than every other mode ({decay_words} "
+        return made(Verdict.SYNCHRONIZE, f"{name} decays markedly slower than every other mode ({decay_words} "
                                    f"≤ {thresholds.decay_ratio:g}) and its constrained pendulums swing "
                                    f"faster than in any other clocklike mode ({speed_words} ≥ "
                                    f"{thresholds.speed_ratio:g}), so the clocks should lock in it")
     if decay_ok:
-        return made("uncertain", f"friction favours {name} ({decay_words}) but the escapements do not "
+        return made(Verdict.UNCERTAIN, f"friction favours {name} ({decay_words}) but the escapements do not "
                                  f"clearly ({speed_words} < {thresholds.speed_ratio:g})")
     best_by_speed = max(clock_modes, key=lambda k: mean_speed[k])
     lead = _ratio(mean_speed[best_by_speed], max(v for k, v in mean_speed.items() if k != best_by_speed))
     if speed_ok or lead is None or lead >= thresholds.speed_ratio:
-        return made("uncertain", f"the escapements favour mode {best_by_speed + 1} but no mode decays "
+        return made(Verdict.UNCERTAIN, f"the escapements favour mode {best_by_speed + 1} but no mode decays "
                                  f"markedly slower than the others ({decay_words} > {thresholds.decay_ratio:g})")
-    return made("no-synchronization",
+    return made(Verdict.NO_SYNCHRONIZATION,
                 f"no clocklike mode decays markedly slower than the others ({decay_words} > "
                 f"{thresholds.decay_ratio:g}) and the constrained pendulum speeds favour none "
                 f"clearly (best ratio {_speed(lead)} < {thresholds.speed_ratio:g})"

@@ -25,6 +25,7 @@ from ..simulate.diagnostics import SECONDS_PER_DAY, LockTolerances, wrap_degrees
 from ..simulate.start import start_state
 from ..system.assemble import assemble
 from ..system.params import InitialState, System, check_number, check_whole
+from ..vocabulary import phase_state
 from .floquet import Multipliers, floquet_multipliers, symmetries
 from .period import Firing, OrbitError, PeriodMap, Propagator, period_map
 
@@ -134,14 +135,9 @@ class LockedOrbit:
     def label(self) -> str:
         """``in-phase``, ``anti-phase`` or ``locked``, by the rule of the simulator's diagnostics
         (``single`` for one clock)."""
-        tolerance = LockTolerances().state_deg
         if not self.phase_difference_deg:
             return "single"
-        if all(abs(d) <= tolerance for d in self.phase_difference_deg):
-            return "in-phase"
-        if len(self.phase_difference_deg) == 1 and abs(self.phase_difference_deg[0]) >= 180.0 - tolerance:
-            return "anti-phase"
-        return "locked"
+        return phase_state(self.phase_difference_deg, LockTolerances().state_deg)
 
     def to_dict(self) -> dict:
         """JSON-ready (the ``orbits --json`` contract): multipliers as [re, im] by modulus."""

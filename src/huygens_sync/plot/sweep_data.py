@@ -25,16 +25,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..vocabulary import Agreement
+from ..vocabulary import agreement as rule
+
 NOT_SWEEP_DIMS = ("start", "clock", "other_clock")
 """Dimensions of the store that are not sweep axes."""
 
-SYNC_STATES = ("anti-phase", "in-phase", "locked")
-"""Simulated states that count as synchronized (agree with the verdict ``synchronize``)."""
-
-NO_SYNC_STATES = ("drifting", "stopped")
-"""Simulated states that count as not synchronized (agree with ``no-synchronization``)."""
-
-AGREEMENT = ("agree", "disagree", "uncertain")
+AGREEMENT = tuple(Agreement)
 """Agreement categories, in the order of their colour codes."""
 
 
@@ -80,19 +77,13 @@ def decode_categorical(variable) -> np.ndarray:
 
 
 def agreement(verdict, state) -> np.ndarray:
-    """Agreement of predicted verdicts and simulated states, elementwise (str array).
-
-    ``agree``: synchronize with a state in :data:`SYNC_STATES`, or no-synchronization with a
-    state in :data:`NO_SYNC_STATES`; ``disagree``: synchronize with a no-synchronization
-    state or the other way round; ``uncertain``: anything else (an uncertain or
-    not-applicable verdict, a ``running`` state).  ``""`` where either is missing (``""``).
-    """
-    v, s = np.asarray(verdict, dtype=str), np.asarray(state, dtype=str)
-    sync, nosync = np.isin(s, SYNC_STATES), np.isin(s, NO_SYNC_STATES)
-    out = np.full(np.broadcast(v, s).shape, "uncertain", dtype="<U9")
-    out[((v == "synchronize") & sync) | ((v == "no-synchronization") & nosync)] = "agree"
-    out[((v == "synchronize") & nosync) | ((v == "no-synchronization") & sync)] = "disagree"
-    out[(v == "") | (s == "")] = ""
+    """Agreement of predicted verdicts and simulated states, elementwise (str array), by the
+    one rule of :func:`huygens_sync.vocabulary.agreement`; ``""`` where either is missing."""
+    v, s = np.broadcast_arrays(np.asarray(verdict, dtype=str), np.asarray(state, dtype=str))
+    out = np.full(v.shape, "", dtype="<U9")
+    for pair in set(zip(v.ravel().tolist(), s.ravel().tolist())):   # a handful of distinct pairs
+        if pair[0] and pair[1]:
+            out[(v == pair[0]) & (s == pair[1])] = rule(*pair)
     return out
 
 

@@ -17,6 +17,7 @@ from ..simulate.ensemble import simulate_ensemble
 from ..simulate.run import Simulation
 from ..simulate.start import phase_start
 from ..system.presets import preset
+from ..vocabulary import EXPECTED_STATE, SYNCHRONIZED, Agreement, agreement
 
 CASES = ("sliding-pivot", "table1-identical", "table1-sluggish", "table2-identical",
          "table2-sluggish", "table3-identical", "table3-sluggish")
@@ -52,21 +53,16 @@ class TheoryVsSimulation:
 
     @property
     def agrees(self) -> bool | None:
-        """Whether the simulation did what the verdict said (lock for ``synchronize``, no lock
-        for ``no-synchronization``); None where the theory said ``uncertain``.  The phase is
-        compared separately: see :attr:`phase_as_predicted`."""
-        if self.verdict == "uncertain":
-            return None
-        if self.verdict == "not-applicable":
-            return self.state == "running"
-        locked = self.state in ("anti-phase", "in-phase", "locked")
-        return locked if self.verdict == "synchronize" else not locked
+        """Whether the simulation did what the verdict said, by :func:`.vocabulary.agreement`;
+        None where that rule is uncertain.  The phase is compared separately: see
+        :attr:`phase_as_predicted`."""
+        return {Agreement.AGREE: True, Agreement.DISAGREE: False}.get(agreement(self.verdict, self.state))
 
     @property
     def phase_as_predicted(self) -> bool | None:
         """For a lock: whether it is in the predicted mode's pendulum phase pattern."""
-        expected = {"opposite": "anti-phase", "same": "in-phase"}.get(self.predicted_phase)
-        if expected is None or self.state not in ("anti-phase", "in-phase", "locked"):
+        expected = EXPECTED_STATE.get(self.predicted_phase)
+        if expected is None or self.state not in SYNCHRONIZED:
             return None
         return self.state == expected
 

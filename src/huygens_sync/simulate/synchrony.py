@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..vocabulary import SyncState, phase_state
 from .diagnostics import SECONDS_PER_DAY, LockTolerances, _phase_difference, _phase_of, wrap_degrees
 from .record import CrossingRecord
 
@@ -141,11 +142,10 @@ def pattern(phases_deg: tuple[float, ...], state_deg: float) -> str:
     circle) or ``locked``, for phases against the cluster's first clock (deg)."""
     phases = [p for p in phases_deg if math.isfinite(p)]
     if len(phases) != len(phases_deg):
-        return "locked"
-    if all(abs(p) <= state_deg for p in phases):
-        return "in-phase"
-    if len(phases) == 1 and abs(phases[0]) >= 180.0 - state_deg:
-        return "anti-phase"
+        return SyncState.LOCKED
+    state = phase_state(phases, state_deg)
+    if state != SyncState.LOCKED:
+        return state
     count = len(phases) + 1
     if count >= 3:
         ordered = np.sort(np.mod([0.0, *phases], 360.0))

@@ -52,12 +52,13 @@ from pathlib import Path
 import numpy as np
 
 from ..system.params import InvalidSystemError
+from ..vocabulary import PendulumPhase, Verdict
 from .spec import SweepSpec
 
-VERDICTS = ("synchronize", "no-synchronization", "uncertain", "not-applicable")
+VERDICTS = tuple(Verdict)
 """Codes 0-3 of ``verdict``."""
-PHASES = ("same", "opposite", "mixed", "single")
-"""Codes 0-3 of ``predicted_phase``."""
+PHASES = tuple(PendulumPhase)
+"""Codes 0-4 of ``predicted_phase`` (``none``, a free support's rigid-body mode, is never favoured)."""
 STATES = ("anti-phase", "in-phase", "locked", "drifting", "stopped", "running")
 """Codes 0-5 of ``state``."""
 CATEGORIES = {"verdict": VERDICTS, "predicted_phase": PHASES, "state": STATES}
