@@ -138,18 +138,26 @@ def make_flow(assembled: AssembledSystem, *, step_angle: float = STEP_ANGLE, cel
     and split off its fast modes where that pays (see the module docstring)."""
     if not 0.0 < step_angle <= MAX_STEP_ANGLE:
         raise ValueError(f"step_angle must be in (0, {MAX_STEP_ANGLE}] rad, got {step_angle!r}")
+    from .compiled import notice
+
     matrix = state_matrix(assembled)
     eigenvalues = assembled.state_eigen[0]
-    cell, maps, order = _maps(matrix, np.abs(eigenvalues).max(), step_angle, cells)
+    with notice():                   # the matrix exponential compiles on a fresh environment's first run
+        cell, maps, order = _maps(matrix, np.abs(eigenvalues).max(), step_angle, cells)
     plain = dict(matrix=matrix, cell=cell, cell_maps=maps, taylor_order=order,
                  jumps=np.linalg.solve(assembled.mass, assembled.impulses.T).T.copy(),
                  pendulum_index=np.array(assembled.pendulum_index, dtype=np.int64))
     cut = _fast_cut(eigenvalues, 2.0 * assembled.n_clocks / assembled.reference_clock.period)
     split = None if cut is None else _split(matrix, eigenvalues, plain["jumps"], cut, step_angle, cells, order)
     if split is None:
-        return Flow(**plain, slow_matrix=matrix, slow_cell=cell, slow_cell_maps=maps,
+        flow = Flow(**plain, slow_matrix=matrix, slow_cell=cell, slow_cell_maps=maps,
                     slow_taylor_order=order, settle_time=0.0)
-    return Flow(**plain, **split)
+    else:
+        flow = Flow(**plain, **split)
+    from .compiled import ready
+
+    ready(flow)
+    return flow
 
 
 def _split(matrix: np.ndarray, values: np.ndarray, jumps: np.ndarray, cut: float, step_angle: float,

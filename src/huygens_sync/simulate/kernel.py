@@ -44,6 +44,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+# Compile time matters (a fresh environment's first run waits for it): numba-level inlining
+# (``inline="always"``) is kept for the few tiny helpers of the inner loop only; the larger
+# ones are left to LLVM, which halves the kernel's compile time.
+
 ESTIMATE_MARGIN = 0.02
 """A crossing whose Hermite estimate is this fraction of a step after the earliest exact one
 is left for the next step (the estimates err by ≤ 10⁻³ of a step)."""
@@ -76,7 +80,7 @@ def _hermite_root(fa, fb, a, b):
     return tau
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _polish(series, row, lo, hi, f_lo, f_hi):
     """The root of coordinate ``row`` of the series in [lo, hi] (signs differ), to round-off.
 
@@ -110,7 +114,7 @@ def _polish(series, row, lo, hi, f_lo, f_hi):
     return s
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _build_series(matrix, z, series, shortcut):
     """series[k] = A^k z / k!: the Taylor coefficients of z(s) over one cell.
 
@@ -133,7 +137,7 @@ def _build_series(matrix, z, series, shortcut):
             series[k, i] = acc * scale
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _cell_series(matrix, cell_maps, cell, shortcut, z, s, series, w):
     """Taylor series of the motion over the cell holding time ``s`` of the step; returns the
     cell's start time.  (``w`` is scratch: the exact state Φ_j z at the cell's start.)"""
@@ -157,7 +161,7 @@ def _row_at_cell(cell_maps, j, row, z):
     return acc
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _root(matrix, cell_maps, cell, shortcut, z, row, lo, hi, f_lo, f_hi, series, w):
     """Where coordinate ``row`` of z(s) changes sign in [lo, hi]; fills ``series`` for its cell.
 
@@ -186,7 +190,7 @@ def _root(matrix, cell_maps, cell, shortcut, z, row, lo, hi, f_lo, f_hi, series,
     return start + _polish(series, row, lo - start, hi - start, f_lo, f_hi), start
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _state_at(matrix, cell_maps, cell, shortcut, z, s, series, w, out):
     """out = z(s) for 0 ≤ s ≤ one step, exact to round-off."""
     start = _cell_series(matrix, cell_maps, cell, shortcut, z, s, series, w)
@@ -198,7 +202,7 @@ def _state_at(matrix, cell_maps, cell, shortcut, z, s, series, w, out):
         out[j] = value
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _may_graze(xa, xb, va, vb, length, step):
     """Whether x (positive at both ends, with ẋ changing sign inside) may dip to zero.
 
@@ -251,16 +255,18 @@ def advance(plain_matrix, plain_maps, plain_cell, order, slow_matrix, slow_maps,
     """
     n = z.shape[0] // 2
     while clock[0] < t_stop:
-        if clock[0] < clock[2]:
-            status = _march(plain_matrix, plain_maps, plain_cell, n, order, True, settle_time, jumps,
-                            pendulum_index, min_speed, window, peak_from, sample_times, z, side, clock,
-                            t_stop, t_end, counters, c_time, c_clock, c_direction, c_before, c_after,
-                            c_fired, p_time, p_clock, p_value, s_state)
+        # One call site with a run-time flag: two calls with literal True/False would make numba
+        # compile _march twice, which a fresh environment's first run waits for.
+        settling = clock[0] < clock[2]
+        if settling:
+            matrix, maps, cell, shortcut, degree = plain_matrix, plain_maps, plain_cell, n, order
         else:
-            status = _march(slow_matrix, slow_maps, slow_cell, n if settle_time == 0.0 else 0, slow_order,
-                            False, settle_time, jumps, pendulum_index, min_speed, window, peak_from,
-                            sample_times, z, side, clock, t_stop, t_end, counters, c_time, c_clock,
-                            c_direction, c_before, c_after, c_fired, p_time, p_clock, p_value, s_state)
+            matrix, maps, cell, degree = slow_matrix, slow_maps, slow_cell, slow_order
+            shortcut = n if settle_time == 0.0 else 0
+        status = _march(matrix, maps, cell, shortcut, degree, settling, settle_time, jumps, pendulum_index,
+                        min_speed, window, peak_from, sample_times, z, side, clock, t_stop, t_end, counters,
+                        c_time, c_clock, c_direction, c_before, c_after, c_fired, p_time, p_clock, p_value,
+                        s_state)
         if status == BUFFER_FULL:
             return status
     return REACHED_STOP

@@ -1,0 +1,60 @@
+"""The compiled code's first load: compile (or load from numba's cache) once per process, and
+say so on stderr when that takes a while.
+
+In a fresh environment the first run compiles the simulator's loop and matrix exponential
+(numba, cached on disk afterwards): some seconds in which nothing else would be said.
+:func:`ready` compiles both with a run of one step of a system's flow, inside
+:func:`notice`, which prints one line on stderr if that takes longer than
+:data:`NOTICE_AFTER` seconds.  Later calls in the process return at once.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+from contextlib import contextmanager
+
+import numpy as np
+
+NOTICE_AFTER = 3.0
+"""Seconds after which the notice is printed: a load from numba's cache takes less (about 1 s
+on a busy machine), compiling more (about 10 s)."""
+
+MESSAGE = "huygens-sync: compiling the simulator (first run only)…"
+
+_loaded = False
+_said = threading.Event()
+
+
+def _say() -> None:
+    if not _said.is_set():
+        _said.set()
+        print(MESSAGE, file=sys.stderr, flush=True)
+
+
+@contextmanager
+def notice(delay: float = NOTICE_AFTER):
+    """Print :data:`MESSAGE` on stderr (once per process) if the body is still running after
+    ``delay`` seconds."""
+    timer = threading.Timer(delay, _say)
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()
+
+
+def ready(flow) -> None:
+    """Compile (or load) the event loop for ``flow``'s types with a one-step run of a state at
+    rest, once per process, with the notice."""
+    global _loaded
+    if _loaded:
+        return
+    from .engine import run_flow
+
+    clocks = len(flow.pendulum_index)
+    with notice():
+        run_flow(flow, np.zeros(2 * flow.jumps.shape[1]), flow.step, min_speed=np.zeros(clocks), window=0.0,
+                 peak_from=np.inf, sample_times=np.empty(0), crossings_per_second=1.0)
+    _loaded = True
