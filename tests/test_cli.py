@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -318,3 +319,13 @@ def test_sweep_bad_specs_are_one_line(monkeypatch, capsys, tmp_path, text, fragm
     spec.write_text(text, encoding="utf-8")
     assert_one_line_error(*run(monkeypatch, capsys, "sweep", str(spec), "--out", str(store)), fragment)
     assert not store.exists()
+
+
+@pytest.mark.skipif(not Path("/dev/zero").is_char_device(), reason="needs /dev/zero")
+@pytest.mark.parametrize("command", [["analyze"], ["sweep", "--out", "never.zarr"]])
+def test_an_endless_input_is_refused_at_the_size_cap(tmp_path, command):
+    """/dev/zero never ends: it is read up to the cap, not into memory until MemoryError."""
+    result = subprocess.run([sys.executable, "-m", "huygens_sync.cli", command[0], "/dev/zero", *command[1:]],
+                            capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert_one_line_error(result.returncode, result.stdout, result.stderr, "/dev/zero", "larger than")
+    assert list(tmp_path.iterdir()) == []

@@ -337,6 +337,24 @@ BAD_INPUTS: tuple[BadInput, ...] = (
     # ---- files that cannot be read or parsed
     _bad("file-missing", lambda: None, "", r"cannot read .*No such file"),
     _bad("not-toml", lambda: "gravity = = 9.8\n[[clock]\n", "", r"is not valid TOML"),
+    _bad("nested-too-deep", lambda: "a = " + "[" * 100_000 + "]" * 100_000 + "\n", "", r"nested too deeply"),
+    _bad("file-too-large", lambda: "#" * (1 << 20) + "\n", "", r"larger than 1048576 bytes"),
+    # ---- physically absurd values: outside MAGNITUDE, or beyond what float64 assembles
+    _bad("gravity-absurd", lambda: with_value("gravity", 9.8e178), "gravity", r"between 1e-20 and 1e\+20 in magnitude"),
+    _bad("pendulum-alpha-absurd", lambda: with_value("clock.1.pendulum.alpha", 1e203), "clock.1.pendulum.alpha",
+         r"at most 1e\+20 in magnitude"),
+    _bad("support-damping-absurd", lambda: with_value("support.damping", 1e300), "support.damping",
+         r"at most 1e\+20 in magnitude"),
+    _bad("pendulum-mass-tiny", lambda: with_value("clock.2.pendulum.mass", 1e-300), "clock.2.pendulum.mass",
+         r"between 1e-20 and 1e\+20"),
+    _bad("initial-velocity-absurd", lambda: with_value("initial", {"velocity": {"x1": -1e300}}),
+         "initial.velocity.x1", r"at most 1e\+20 in magnitude"),
+    _bad("pendulum-damping-subnormal", lambda: with_value("clock.1.pendulum.c_air", 5e-324,
+                                                          with_value("clock.1.pendulum.c_pivot", 0.0)),
+         "clock.1.pendulum", r"damping too small"),
+    _bad("case-lengths-disparate", lambda: with_value("clock.1.case.length", 1e-6,
+                                                      with_value("clock.1.case.offset", 100.0)),
+         "", r"mass matrix's condition number .* exceeds 1e\+12", at_analysis=True),
 )
 
 BAD_IDS = [bad.id for bad in BAD_INPUTS]
@@ -574,7 +592,7 @@ def test_bad_file_names_field_and_rule(tmp_path, bad):
         if bad.at_analysis:
             analyze(system)
     check_error(info.value, bad)
-    if not bad.path:
+    if not bad.path and not bad.at_analysis:
         assert str(file) in info.value.rule
 
 

@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from ..system.assemble import assemble
 from ..system.config import (_reject_unknown, _require_table, load_system, read_toml, system_from_dict,
                              system_to_toml)
 from ..system.params import InvalidSystemError, System, check_number, check_whole
@@ -336,10 +337,10 @@ def _copy_tables(data):
 
 
 def _check_grid(spec: SweepSpec) -> None:
-    """Build the system at every grid point; report the first that breaks a rule."""
+    """Build and assemble the system at every grid point; report the first that breaks a rule."""
     for index in np.ndindex(spec.shape):
         try:
-            spec.system_at(index)
+            assemble(spec.system_at(index))
         except InvalidSystemError as error:
             at = ", ".join(_describe(axis, k) for axis, k in zip(spec.axes, index))
             number = next((n for n, axis in enumerate(spec.axes, start=1) if axis.parameter == error.path), None)

@@ -26,8 +26,14 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 
-from .params import Pendulum, System
+from .params import InvalidSystemError, Pendulum, System
 from .reference import ReferenceClock, reference_clock
+
+
+MAX_MASS_CONDITION = 1e12
+"""Largest condition number of M accepted: beyond it the undamped modes lose their accuracy,
+and near 1e16 M is no longer positive definite in float64 (lengths or masses of a system
+many orders of magnitude apart)."""
 
 
 @dataclass(frozen=True)
@@ -186,6 +192,11 @@ def assemble(system: System) -> AssembledSystem:
         damping += _dyad(system.support.damping, support)
         momentum += system.support.mass * support
 
+    smallest, largest = np.linalg.eigvalsh(mass)[[0, -1]]
+    if not smallest * MAX_MASS_CONDITION >= largest:
+        raise InvalidSystemError("", f"masses, inertias and lengths too disparate: the mass matrix's condition "
+                                     f"number {largest / smallest if smallest > 0 else np.inf:.3g} exceeds "
+                                     f"{MAX_MASS_CONDITION:g}")
     for array in (mass, damping, stiffness, pendulum_stiffness, impulses, momentum):
         array.flags.writeable = False
     return AssembledSystem(

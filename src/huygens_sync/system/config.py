@@ -38,7 +38,7 @@ import tomllib
 from dataclasses import MISSING, fields
 from typing import Any
 
-from .params import (Case, Clock, Escapement, InitialState, InvalidSystemError, Pendulum,
+from .params import (MAGNITUDE, Case, Clock, Escapement, InitialState, InvalidSystemError, Pendulum,
                      Support, System, check_number)
 
 _TOP_KEYS = ("gravity", "support", "clock", "description", "initial")
@@ -58,18 +58,31 @@ def load_system(path: str | os.PathLike) -> System:
     return system_from_dict(read_toml(path))
 
 
+MAX_FILE_BYTES = 1 << 20
+"""Largest system or sweep file read, bytes (1 MiB): system files are a few kB, and a device
+such as /dev/zero must not be read without end."""
+
+
 def read_toml(path: str | os.PathLike) -> dict[str, Any]:
-    """Parse a TOML file; a file that cannot be read, is not UTF-8 or not TOML raises
-    :class:`InvalidSystemError` with the path ``""`` and the reason."""
+    """Parse a TOML file; a file that cannot be read, is larger than :data:`MAX_FILE_BYTES`,
+    is not UTF-8, not TOML, or nested too deeply to parse raises :class:`InvalidSystemError`
+    with the path ``""`` and the reason."""
+    name = os.fspath(path)
     try:
         with open(path, "rb") as handle:
-            return tomllib.load(handle)
+            data = handle.read(MAX_FILE_BYTES + 1)
     except OSError as error:
-        raise InvalidSystemError("", f"cannot read {os.fspath(path)}: {error.strerror}") from None
+        raise InvalidSystemError("", f"cannot read {name}: {error.strerror}") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise InvalidSystemError("", f"{name} is larger than {MAX_FILE_BYTES} bytes: not a system file")
+    try:
+        return tomllib.loads(data.decode("utf-8"))
     except UnicodeDecodeError:
-        raise InvalidSystemError("", f"{os.fspath(path)} is not UTF-8 text") from None
+        raise InvalidSystemError("", f"{name} is not UTF-8 text") from None
     except tomllib.TOMLDecodeError as error:
-        raise InvalidSystemError("", f"{os.fspath(path)} is not valid TOML: {error}") from None
+        raise InvalidSystemError("", f"{name} is not valid TOML: {error}") from None
+    except RecursionError:
+        raise InvalidSystemError("", f"{name} is nested too deeply to read") from None
 
 
 def system_from_dict(data: dict[str, Any]) -> System:
@@ -78,7 +91,8 @@ def system_from_dict(data: dict[str, Any]) -> System:
     _reject_unknown("", data, _TOP_KEYS)
     if "description" in data and not isinstance(data["description"], str):
         raise InvalidSystemError("description", "must be a string")
-    gravity = check_number("gravity", data.get("gravity", 9.80665), minimum=0.0, strict=True)
+    gravity = check_number("gravity", data.get("gravity", 9.80665), minimum=0.0, strict=True,
+                           magnitude=MAGNITUDE)
     support = _build("support", data["support"], Support) if "support" in data else None
     raw_clocks = data.get("clock", [])
     if not isinstance(raw_clocks, list) or not raw_clocks:

@@ -17,7 +17,9 @@ three-degree-of-freedom model, Eq. 15); a clock with a case is the five-degree-o
 model of Fig. 1 (Eqs. 16-17).  Each clock's escapement may need a minimum crossing speed
 to fire (Sec. 7.2), and a system may carry the initial state a simulation starts from.
 Every field is checked when the object is made: a bad value raises
-:class:`InvalidSystemError`, which names the field and the rule it breaks.
+:class:`InvalidSystemError`, which names the field and the rule it breaks.  Besides its sign,
+every number must lie within :data:`MAGNITUDE` (SI units), wide enough for any clock and
+narrow enough that the matrices of a system stay finite in float64.
 """
 
 from __future__ import annotations
@@ -31,6 +33,18 @@ import numpy as np
 
 STANDARD_GRAVITY = 9.80665
 """m/s², the default gravitational acceleration."""
+
+MAGNITUDE = (1e-20, 1e20)
+"""Smallest and largest magnitude of every number of a system (SI units): a positive field
+(mass, length, gravity, impulse) lies between them, a field that may be 0 is at most the
+largest, and so is an initial displacement or velocity.  Beyond them products of the
+parameters overflow (gravity 9.8e178, damping 1e300) or lose every digit; how far apart
+the masses and lengths of one system may be is bounded by the mass matrix's condition
+number (:data:`~huygens_sync.system.assemble.MAX_MASS_CONDITION`)."""
+
+MIN_DAMPING_RATIO = 1e-12
+"""Smallest ω_decay/ω_n of a pendulum: the limit cycle's speed v_P grows as 1/(π ω_decay/ω_n)
+(Eq. 8), and divides by zero for subnormal damping."""
 
 
 class InvalidSystemError(ValueError):
@@ -55,8 +69,9 @@ class InvalidSystemError(ValueError):
 
 
 def check_number(path: str, value: object, *, minimum: float = -math.inf,
-                 strict: bool = False) -> float:
-    """Return ``value`` as a float, or raise if it is not a finite number above ``minimum``."""
+                 strict: bool = False, magnitude: tuple[float, float] = (0.0, math.inf)) -> float:
+    """Return ``value`` as a float, or raise if it is not a finite number above ``minimum``
+    whose magnitude, unless it is 0, lies within ``magnitude`` (smallest, largest)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise InvalidSystemError(path, f"must be a number, got {value!r}")
     try:
@@ -68,6 +83,10 @@ def check_number(path: str, value: object, *, minimum: float = -math.inf,
     if (strict and value <= minimum) or value < minimum:
         bound = "greater than" if strict else "at least"
         raise InvalidSystemError(path, f"must be {bound} {minimum:g}, got {value!r}")
+    smallest, largest = magnitude
+    if value != 0.0 and not smallest <= abs(value) <= largest:
+        rule = f"between {smallest:g} and {largest:g}" if smallest > 0 else f"at most {largest:g}"
+        raise InvalidSystemError(path, f"must be {rule} in magnitude, got {value!r}")
     return value
 
 
@@ -80,9 +99,11 @@ def check_whole(path: str, value: object) -> int:
 
 def _check_fields(obj, positive: tuple[str, ...], non_negative: tuple[str, ...]) -> None:
     for name in positive:
-        object.__setattr__(obj, name, check_number(name, getattr(obj, name), minimum=0.0, strict=True))
+        object.__setattr__(obj, name, check_number(name, getattr(obj, name), minimum=0.0, strict=True,
+                                                   magnitude=MAGNITUDE))
     for name in non_negative:
-        object.__setattr__(obj, name, check_number(name, getattr(obj, name), minimum=0.0))
+        object.__setattr__(obj, name, check_number(name, getattr(obj, name), minimum=0.0,
+                                                   magnitude=(0.0, MAGNITUDE[1])))
 
 
 @dataclass(frozen=True)
@@ -271,7 +292,7 @@ def _coordinate_values(label: str, values: Mapping[str, float] | Iterable[tuple[
             raise InvalidSystemError(label, f"coordinate names must be strings, got {name!r}")
         if name in checked:
             raise InvalidSystemError(f"{label}.{name}", "given more than once")
-        checked[name] = check_number(f"{label}.{name}", value)
+        checked[name] = check_number(f"{label}.{name}", value, magnitude=(0.0, MAGNITUDE[1]))
     return tuple(sorted(checked.items(), key=lambda item: _coordinate_order(item[0])))
 
 
@@ -309,7 +330,8 @@ class System:
         if not self.clocks:
             raise InvalidSystemError("clock", "at least one clock is required")
         object.__setattr__(self, "gravity",
-                           check_number("gravity", self.gravity, minimum=0.0, strict=True))
+                           check_number("gravity", self.gravity, minimum=0.0, strict=True,
+                                        magnitude=MAGNITUDE))
         for number, clock in enumerate(self.clocks, start=1):
             _check_underdamped(f"clock.{number}.pendulum", clock.pendulum, self.gravity)
         _check_underdamped("reference pendulum (the clocks' average)",
@@ -355,6 +377,10 @@ def _check_underdamped(path: str, pendulum: Pendulum, gravity: float) -> None:
         raise InvalidSystemError(
             path, "c_pivot + c_air must be positive: without friction there is no limit cycle (Eq. 8)")
     omega_n = pendulum.natural_frequency(gravity)
+    if pendulum.decay_rate < MIN_DAMPING_RATIO * omega_n:
+        raise InvalidSystemError(
+            path, f"damping too small: ω_decay/ω_n = {pendulum.decay_rate / omega_n:.3g} must be at least "
+                  f"{MIN_DAMPING_RATIO:g} (the limit cycle's speed grows as its inverse, Eq. 8)")
     if pendulum.decay_rate >= omega_n:
         raise InvalidSystemError(
             path, f"damping too large: ω_decay = {pendulum.decay_rate:.6g} 1/s must be below "
