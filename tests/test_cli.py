@@ -9,6 +9,7 @@ script's entry point); a few run as real subprocesses to check the installed ent
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -329,3 +330,109 @@ def test_an_endless_input_is_refused_at_the_size_cap(tmp_path, command):
                             capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert_one_line_error(result.returncode, result.stdout, result.stderr, "/dev/zero", "larger than")
     assert list(tmp_path.iterdir()) == []
+
+
+# ---- outputs never replace what is not a regular file ------------------------------------
+
+FILE_WRITERS = {
+    "simulate": (["simulate", "-p", "fixed-pivot", "-n", "5", "--out"], "run.nc"),
+    "plot": (["plot", "fig3", "--out"], "fig.png"),
+    "animate": (["animate", "-p", "fixed-pivot", "-n", "5", "--out"], "clocks.gif"),
+}
+DIRECTORY_WRITERS = {
+    "reproduce": (["reproduce", "-n", "5", "--out"], "report"),
+    "sweep": (["sweep", "SPEC", "--out"], "s.zarr"),
+}
+
+
+def _make(kind: str, path: Path) -> None:
+    """Put a ``kind`` at ``path``: what an output must not replace."""
+    import socket
+    import stat
+
+    if kind == "fifo":
+        os.mkfifo(path)
+    elif kind == "socket":
+        server = socket.socket(socket.AF_UNIX)
+        server.bind(str(path))
+        server.close()
+    elif kind == "device":
+        if os.geteuid() != 0:
+            pytest.skip("making a device node needs root")
+        os.mknod(path, 0o600 | stat.S_IFCHR, os.makedev(1, 3))   # a /dev/null of our own
+    elif kind == "directory":
+        path.mkdir()
+    else:
+        path.write_text("not a store\n", encoding="utf-8")
+
+
+def _kind_of(path: Path) -> str:
+    import stat
+
+    mode = path.lstat().st_mode
+    return next(kind for kind, test in (("fifo", stat.S_ISFIFO), ("socket", stat.S_ISSOCK), ("device", stat.S_ISCHR),
+                                        ("directory", stat.S_ISDIR), ("file", stat.S_ISREG)) if test(mode))
+
+
+def _writer_args(tmp_path: Path, args: list[str], target: Path) -> list[str]:
+    spec = tmp_path / "spec.toml"
+    spec.write_text(SMALL_SWEEP, encoding="utf-8")
+    return [str(spec) if a == "SPEC" else a for a in args] + [str(target)]
+
+
+@pytest.mark.parametrize("writer, kind", [(w, k) for w in FILE_WRITERS for k in ("fifo", "socket", "device", "directory")]
+                         + [(w, k) for w in DIRECTORY_WRITERS for k in ("fifo", "socket", "device", "file")])
+def test_an_output_never_replaces_what_it_must_not(monkeypatch, capsys, tmp_path, writer, kind):
+    args, name = {**FILE_WRITERS, **DIRECTORY_WRITERS}[writer]
+    outputs = tmp_path / "outputs"
+    outputs.mkdir()
+    target = outputs / name
+    _make(kind, target)
+    code, out, err = run(monkeypatch, capsys, *_writer_args(tmp_path, args, target))
+    assert_one_line_error(code, out, err, "--out", "refusing to replace it")
+    assert _kind_of(target) == kind
+    assert [p.name for p in outputs.iterdir()] == [name]          # no temporary left either
+
+
+READ_ONLY = [pytest.param("chmod", marks=pytest.mark.skipif(os.geteuid() == 0, reason="root writes anywhere")),
+             pytest.param("proc", marks=pytest.mark.skipif(not os.access("/proc/self", os.F_OK) or
+                                                           os.access("/proc/self", os.W_OK),
+                                                           reason="needs a /proc/self nobody may write"))]
+
+
+@pytest.mark.parametrize("place", READ_ONLY)
+@pytest.mark.parametrize("writer", [*FILE_WRITERS, *DIRECTORY_WRITERS])
+def test_an_output_into_a_read_only_place_is_one_line(monkeypatch, capsys, tmp_path, writer, place):
+    args, name = {**FILE_WRITERS, **DIRECTORY_WRITERS}[writer]
+    if place == "chmod":
+        parent = tmp_path / "read-only"
+        parent.mkdir()
+        parent.chmod(0o555)
+    else:
+        parent = Path("/proc/self")
+    try:
+        code, out, err = run(monkeypatch, capsys, *_writer_args(tmp_path, args, parent / name))
+    finally:
+        if place == "chmod":
+            parent.chmod(0o755)
+    assert_one_line_error(code, out, err, "--out", "read-only")
+    assert not (parent / name).exists()
+
+
+@pytest.mark.parametrize("writer", [*FILE_WRITERS, *DIRECTORY_WRITERS])
+def test_an_output_into_a_missing_directory_is_one_line(monkeypatch, capsys, tmp_path, writer):
+    args, name = {**FILE_WRITERS, **DIRECTORY_WRITERS}[writer]
+    code, out, err = run(monkeypatch, capsys, *_writer_args(tmp_path, args, tmp_path / "missing" / name))
+    assert_one_line_error(code, out, err, "--out", "does not exist")
+    assert not (tmp_path / "missing").exists()
+
+
+def test_the_library_writer_refuses_a_fifo_too(tmp_path):
+    from huygens_sync._files import OutputPathError
+
+    fifo = tmp_path / "run.nc"
+    os.mkfifo(fifo)
+    run = hs.simulate(hs.preset("fixed-pivot"), periods=5)
+    with pytest.raises(OutputPathError, match="is a FIFO"):
+        run.to_netcdf(fifo)
+    assert _kind_of(fifo) == "fifo" and [p.name for p in tmp_path.iterdir()] == ["run.nc"]

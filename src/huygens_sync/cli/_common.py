@@ -6,11 +6,14 @@ naming the field and the rule, and exit status 2.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import NoReturn, Optional
 
 import typer
 
+from .._files import OutputPathError, output_problem
 from ..system.config import load_system
 from ..system.params import InvalidSystemError, System, check_number
 from ..system.presets import preset
@@ -49,6 +52,24 @@ def _positive_option(name: str, value: float) -> float:
         return check_number(name, value, minimum=0.0, strict=True)
     except InvalidSystemError as error:
         _fail(str(error))
+
+
+def _check_output(option: str, path: Path, *, directory: bool = False) -> None:
+    """One line and status 2 unless ``path`` can be written as a file (or a directory) output:
+    devices, FIFOs, sockets, directories (for files), read-only and missing places are refused."""
+    if problem := output_problem(path, directory=directory):
+        _fail(f"{option}: {problem}")
+
+
+@contextmanager
+def _writing(option: str, path: Path) -> Iterator[None]:
+    """Turn a failed write of ``path`` into one line and status 2."""
+    try:
+        yield
+    except OutputPathError as error:
+        _fail(f"{option}: {error}")
+    except OSError as error:
+        _fail(f"{option}: cannot write {path}: {error.strerror or error}")
 
 
 def _system_from(system_file: Optional[Path], preset_name: Optional[str]) -> tuple[System, str]:

@@ -14,7 +14,7 @@ from ..report.text import format_analysis, format_comparisons, format_simulation
 from ..system.config import system_to_toml
 from ..system.params import InvalidSystemError
 from ..system.presets import preset_description, preset_names
-from ._common import _fail, _positive_option, _system_from, app
+from ._common import _check_output, _fail, _positive_option, _system_from, _writing, app
 
 @app.command("analyze")
 def analyze_command(
@@ -68,8 +68,8 @@ def simulate_command(
     from ..simulate.run import simulate, summary_json
 
     system, label = _system_from(system_file, preset_name)
-    if out is not None and not out.parent.is_dir():
-        _fail(f"--out: directory {out.parent} does not exist")
+    if out is not None:
+        _check_output("--out", out)
     if energy is not None and start_mode is None:
         _fail("--energy: only goes with --start-mode")
     if start_mode is not None and phase:
@@ -86,10 +86,8 @@ def simulate_command(
     except InvalidSystemError as error:
         _fail(f"{label}: {error}")
     if out is not None:
-        try:
+        with _writing("--out", out):
             run.to_netcdf(out)
-        except OSError as error:
-            _fail(f"--out: cannot write {out}: {error.strerror or error}")
     typer.echo(summary_json(run) if as_json else format_simulation(run, label))
     if out is not None and not as_json:
         typer.echo(f"wrote {out}")
@@ -134,8 +132,8 @@ def reproduce_command(
     from ..report.theory_vs_simulation import theory_vs_simulation
 
     _positive_option("--periods", periods)
-    if report and out.exists() and not out.is_dir():
-        _fail(f"--out: {out} exists and is not a directory")
+    if report:
+        _check_output("--out", out, directory=True)
     comparisons = all_comparisons()
     counts = Counter(c.status for c in comparisons)
     if tables:
@@ -148,10 +146,8 @@ def reproduce_command(
         from ..report.report import write_report
 
         say = (lambda message: None) if quiet else (lambda message: typer.echo(f"  {message} …", err=True))
-        try:
+        with _writing("--out", out):
             written = write_report(out, periods=periods, progress=say)
-        except OSError as error:
-            _fail(f"--out: cannot write into {out}: {error.strerror or error}")
         typer.echo(format_theory_vs_simulation(written.rows))
         typer.echo(f"\nwrote {written.directory / 'report.md'} with {len(written.files) - 1} figures and tables "
                    f"in {written.directory}/figures and {written.directory}/tables")

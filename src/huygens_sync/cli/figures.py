@@ -11,7 +11,7 @@ from typing import Optional
 
 import typer
 
-from ._common import InvalidSystemError, _fail, _positive_option, _system_from, app
+from ._common import InvalidSystemError, _check_output, _fail, _positive_option, _system_from, _writing, app
 
 FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 
@@ -42,8 +42,7 @@ def plot_command(
         _fail(f"KIND: must be one of {', '.join(KINDS)}, got {kind!r}")
     if out.suffix.lower() not in FIGURE_SUFFIXES:
         _fail(f"--out: the suffix chooses the format and must be one of {', '.join(FIGURE_SUFFIXES)}, got {out.name!r}")
-    if not out.parent.is_dir():
-        _fail(f"--out: directory {out.parent} does not exist")
+    _check_output("--out", out)
     if input_file is not None and not input_file.exists():
         _fail(f"--input: {input_file} does not exist")
 
@@ -59,7 +58,8 @@ def plot_command(
 
         if input_file is None:
             _fail("--input: plot sweep needs the sweep store (--input STORE.zarr)")
-        plot_sweep_file(input_file, out)
+        with _writing("--out", out):
+            plot_sweep_file(input_file, out)
         typer.echo(f"wrote {out}")
         return
     if kind in PAPER_KINDS:
@@ -84,8 +84,9 @@ def plot_command(
             else:
                 {"phase": runs.plot_phase_difference, "speeds": runs.plot_speeds,
                  "frequencies": runs.plot_frequencies, "support": runs.plot_support}[kind](run, ax=ax)
-    atomic_write(out, lambda temporary: fig.savefig(temporary, dpi=120, bbox_inches="tight",
-                                                    format=out.suffix.lower()[1:]))
+    with _writing("--out", out):
+        atomic_write(out, lambda temporary: fig.savefig(temporary, dpi=120, bbox_inches="tight",
+                                                        format=out.suffix.lower()[1:]))
     plt.close(fig)
     typer.echo(f"wrote {out}")
 
@@ -109,8 +110,7 @@ def animate_command(
 
     if out.suffix.lower() not in (".gif", ".mp4"):
         _fail(f"--out: the suffix chooses the format and must be .gif or .mp4, got {out.name!r}")
-    if not out.parent.is_dir():
-        _fail(f"--out: directory {out.parent} does not exist")
+    _check_output("--out", out)
     for name, value in (("--fps", fps), ("--seconds", seconds), ("--swing-magnification", swing)):
         if value is not None:
             _positive_option(name, value)
@@ -118,7 +118,7 @@ def animate_command(
     from ..plot.animation import animate
 
     try:
-        with ProgressBar("animating", enabled=not quiet) as bar:
+        with _writing("--out", out), ProgressBar("animating", enabled=not quiet) as bar:
             animate(run, out, fps=fps, seconds=seconds, swing_magnification=swing, progress=bar.callback)
     except ValueError as error:
         _fail(f"--out: {error}")

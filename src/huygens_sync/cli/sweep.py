@@ -10,7 +10,7 @@ from typing import Optional
 
 import typer
 
-from ._common import InvalidSystemError, _fail, app
+from ._common import InvalidSystemError, _check_output, _fail, app
 
 
 @app.command("sweep")
@@ -35,6 +35,7 @@ def sweep_command(
         spec = load_sweep(spec_file)
     except InvalidSystemError as error:
         _fail(f"{spec_file}: {error}" if error.path else str(error))
+    _check_output("--out", out, directory=True)
     points = 1
     for size in spec.shape:
         points *= size

@@ -14,12 +14,12 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
+from .._files import atomic_write
 from ..simulate.diagnostics import wrap_degrees
 from .runs import break_at_wraps, clock_labels, n_clocks, phase_difference_series
 
@@ -257,23 +257,16 @@ def animate(run, path: str | os.PathLike, *, fps: float = 25, seconds: float | N
     rows = frame_indices(len(run.samples), fps, seconds, per_period, stroboscopic=stroboscopic)
     figure, update, moving = _scene(run, rows, magnification, swing_magnification, fps, figsize, dpi)
     writer = _writer(suffix, fps, moving)
-    handle, temporary = tempfile.mkstemp(dir=target.parent, prefix=f".{target.stem}.", suffix=f".part{suffix}")
-    os.close(handle)
-    umask = os.umask(0)
-    os.umask(umask)
-    try:
-        os.chmod(temporary, 0o666 & ~umask)          # mkstemp's 0600 would outlive the rename
+
+    def write(temporary: Path) -> None:
         with writer.saving(figure, temporary, dpi):
             for i in range(len(rows)):
                 update(i)
                 writer.grab_frame()
                 if progress is not None:
                     progress((i + 1) / len(rows))
-        os.replace(temporary, target)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-    return target
+
+    return atomic_write(target, write, suffix=f".part{suffix}")
 
 
 def _scene(run, rows: np.ndarray, magnification: float, swing: float, fps: float, figsize, dpi):
