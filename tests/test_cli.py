@@ -9,11 +9,13 @@ script's entry point); a few run as real subprocesses to check the installed ent
 from __future__ import annotations
 
 import json
+import math
 import os
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import huygens_sync as hs
@@ -436,3 +438,72 @@ def test_the_library_writer_refuses_a_fifo_too(tmp_path):
     with pytest.raises(OutputPathError, match="is a FIFO"):
         run.to_netcdf(fifo)
     assert _kind_of(fifo) == "fifo" and [p.name for p in tmp_path.iterdir()] == ["run.nc"]
+
+
+# ---- no wrong output with exit 0 ---------------------------------------------------------
+
+def _strict_json(text: str):
+    def refuse(constant):
+        raise ValueError(f"{constant} is not JSON")
+    return json.loads(text, parse_constant=refuse)
+
+
+@pytest.mark.parametrize("periods", ["0.5", "5e-324"])
+def test_a_run_too_short_to_judge_is_too_short_not_stopped(monkeypatch, capsys, periods):
+    """The diagnostic window is under one period: a running clock need not cross twice in it."""
+    code, out, _ = run(monkeypatch, capsys, "simulate", "-p", "table1-sluggish", "-n", periods, "--json")
+    assert code == 0
+    summary = _strict_json(out)
+    assert summary["sync"]["state"] == "too-short"
+    assert not any(c["stopped"] for c in summary["clocks"])
+
+
+def test_a_run_of_ten_periods_is_judged(monkeypatch, capsys):
+    """The window of a 10-period run spans exactly one period: long enough to judge."""
+    code, out, _ = run(monkeypatch, capsys, "simulate", "-p", "fixed-pivot", "-n", "10", "--json")
+    assert code == 0 and _strict_json(out)["sync"]["state"] == "running"
+
+
+def test_energy_without_start_mode_is_an_error(monkeypatch, capsys):
+    assert_one_line_error(*run(monkeypatch, capsys, "simulate", "-p", "table1-sluggish", "-n", "5", "--energy", "2"),
+                          "--energy", "--start-mode")
+
+
+def test_json_has_no_nan_or_infinity(monkeypatch, capsys):
+    """A clock that never fires has NaN speeds and amplitudes: null in the JSON, not NaN."""
+    code, out, _ = run(monkeypatch, capsys, "simulate", "-p", "table1-sluggish", "-n", "20", "--json")
+    assert code == 0 and "NaN" not in out
+    from huygens_sync.cli._common import _json_text
+
+    assert _strict_json(_json_text({"a": [math.nan, -math.inf, 1.5], "b": {"c": math.inf}})) == \
+        {"a": [None, None, 1.5], "b": {"c": None}}
+
+
+@pytest.mark.parametrize("cut", [1, 100, "half"])
+def test_a_truncated_run_file_is_refused(monkeypatch, capsys, tmp_path, cut):
+    """Even the missing last byte (padding after the coordinate names) is detected."""
+    saved = tmp_path / "run.nc"
+    hs.simulate(hs.preset("table1-identical"), periods=20).to_netcdf(saved)
+    data = saved.read_bytes()
+    saved.write_bytes(data[: len(data) // 2 if cut == "half" else len(data) - cut])
+    code, out, err = run(monkeypatch, capsys, "plot", "phase", "--input", str(saved), "--out", str(tmp_path / "p.png"))
+    assert_one_line_error(code, out, err, "--input", "not a complete huygens-sync run file")
+    assert not (tmp_path / "p.png").exists()
+
+
+def test_a_complete_run_file_is_read(tmp_path):
+    from huygens_sync.plot.runs import run_from_netcdf
+
+    run = hs.simulate(hs.preset("table1-identical"), periods=20)
+    run.to_netcdf(tmp_path / "run.nc")
+    np.testing.assert_array_equal(run_from_netcdf(tmp_path / "run.nc").crossings.time, run.crossings.time)
+
+
+@pytest.mark.parametrize("num", [2**63 - 1, 2**62, 1_000_001])
+def test_a_sweep_axis_of_huge_num_is_one_line(monkeypatch, capsys, tmp_path, num):
+    spec, store = tmp_path / "spec.toml", tmp_path / "s.zarr"
+    spec.write_text(SMALL_SWEEP.replace("[40.0, 80.0]", f"{{ start = 40.0, stop = 80.0, num = {num} }}"),
+                    encoding="utf-8")
+    assert_one_line_error(*run(monkeypatch, capsys, "sweep", str(spec), "--out", str(store)), "axis.1.values.num",
+                          "at most 1000000")
+    assert not store.exists()

@@ -16,7 +16,7 @@ _KINDS = ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO"), (stat.S_ISSO
           (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"))
 
 
-class OutputPathError(ValueError):
+class OutputPathError(OSError):
     """An output path that must not be written: not a regular file (or directory), or read-only."""
 
 

@@ -6,6 +6,8 @@ naming the field and the rule, and exit status 2.
 
 from __future__ import annotations
 
+import json
+import math
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -52,6 +54,19 @@ def _positive_option(name: str, value: float) -> float:
         return check_number(name, value, minimum=0.0, strict=True)
     except InvalidSystemError as error:
         _fail(str(error))
+
+
+def _json_text(data) -> str:
+    """``data`` as strictly valid JSON: a NaN or infinite number (no JSON value) becomes null."""
+    def strict(value):
+        if isinstance(value, float) and not math.isfinite(value):
+            return None
+        if isinstance(value, dict):
+            return {key: strict(item) for key, item in value.items()}
+        if isinstance(value, (list, tuple)):
+            return [strict(item) for item in value]
+        return value
+    return json.dumps(strict(data), indent=2, ensure_ascii=False, allow_nan=False)
 
 
 def _check_output(option: str, path: Path, *, directory: bool = False) -> None:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Optional
 
@@ -14,7 +13,7 @@ from ..report.text import format_analysis, format_comparisons, format_simulation
 from ..system.config import system_to_toml
 from ..system.params import InvalidSystemError
 from ..system.presets import preset_description, preset_names
-from ._common import _check_output, _fail, _positive_option, _system_from, _writing, app
+from ._common import _check_output, _fail, _json_text, _positive_option, _system_from, _writing, app
 
 @app.command("analyze")
 def analyze_command(
@@ -37,7 +36,7 @@ def analyze_command(
     except InvalidSystemError as error:
         _fail(f"{label}: {error}")
     if as_json:
-        typer.echo(json.dumps(result.to_dict(), indent=2, ensure_ascii=False))
+        typer.echo(_json_text(result.to_dict()))
     else:
         typer.echo(format_analysis(result, label))
 
@@ -65,7 +64,7 @@ def simulate_command(
 ) -> None:
     """Simulate the full impulsive model exactly and say what happens: lock, phase, rate."""
     from .._progress import ProgressBar
-    from ..simulate.run import simulate, summary_json
+    from ..simulate.run import simulate
 
     system, label = _system_from(system_file, preset_name)
     if out is not None:
@@ -88,7 +87,7 @@ def simulate_command(
     if out is not None:
         with _writing("--out", out):
             run.to_netcdf(out)
-    typer.echo(summary_json(run) if as_json else format_simulation(run, label))
+    typer.echo(_json_text(run.to_dict()) if as_json else format_simulation(run, label))
     if out is not None and not as_json:
         typer.echo(f"wrote {out}")
 

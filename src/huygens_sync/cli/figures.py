@@ -149,12 +149,12 @@ def _run_for(system_file, preset_name, input_file, periods, *, whole_trajectory:
     if input_file is not None:
         if system_file is not None or preset_name is not None:
             _fail("--input: give either a saved run or a system, not both")
-        from ..plot.runs import run_from_netcdf
+        from ..plot.runs import RunFileError, run_from_netcdf
 
         try:
             return run_from_netcdf(input_file)
-        except (OSError, ValueError, KeyError) as error:
-            _fail(f"--input: {input_file} is not a huygens-sync run file ({error})")
+        except RunFileError as error:
+            _fail(f"--input: {error}")
     from ..simulate.run import simulate
 
     system, label = _system_from(system_file, preset_name)

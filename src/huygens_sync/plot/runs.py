@@ -63,14 +63,35 @@ def _nan(value) -> float:
     return math.nan if value is None else float(value)
 
 
+class RunFileError(ValueError):
+    """A file that is not a complete run written by :meth:`Simulation.to_netcdf`."""
+
+
 def run_from_netcdf(path: str | os.PathLike) -> SavedRun:
-    """Read a run written by :meth:`Simulation.to_netcdf` back, ready to plot or animate."""
+    """Read a run written by :meth:`Simulation.to_netcdf` back, ready to plot or animate.
+
+    Raises
+    ------
+    RunFileError
+        If the file is not such a run, or is truncated: a complete file is exactly as long as
+        its contents written again, which catches even a missing last (padding) byte.
+    """
+    try:
+        return _saved_run(path)
+    except (OSError, ValueError, KeyError, IndexError, TypeError) as error:
+        raise RunFileError(f"{os.fspath(path)} is not a complete huygens-sync run file ({error})") from None
+
+
+def _saved_run(path: str | os.PathLike) -> SavedRun:
     import xarray as xr
 
     from ..system.config import system_from_dict
 
     with xr.open_dataset(path, engine="scipy") as ds:
         ds = ds.load()
+    size, expected = os.path.getsize(path), len(ds.to_netcdf(engine="scipy"))
+    if size != expected:
+        raise ValueError(f"{size} bytes where its contents take {expected}: truncated or damaged")
     a = ds.attrs
     period = float(a["reference_period_s"])
 

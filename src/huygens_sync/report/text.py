@@ -97,9 +97,11 @@ def format_simulation(run, label: str) -> str:
     lines = [f"{label}: simulated {summary['periods']:g} reference periods exactly "
              f"({summary['crossings']} crossings, {summary['firings']} firings, {run.elapsed:.2f} s)",
              f"diagnostic window: periods {window[0]:g} to {window[1]:g}", ""]
+    judged = sync["state"] != "too-short"
     rows = [[c["coordinate"], str(c["firings"]), _ratio(c["frequency_ratio"], 6), _ratio(c["peak_speed_ratio"], 4),
              _ratio(c["amplitude_ratio"], 4),
-             "stopped at period {:.1f}".format(c["stopped_time"] / run.reference.period) if c["stopped"] else "running"]
+             "stopped at period {:.1f}".format(c["stopped_time"] / run.reference.period) if c["stopped"]
+             else "running" if judged else "n/a"]
             for c in summary["clocks"]]
     lines += ["Clocks (ratios to the reference clock: ω/ω_n, post-firing speed/v_P, amplitude/x_A)",
               *_table(["pendulum", "firings", "ω/ω_n", "speed", "amplitude", "state"], rows), ""]
@@ -107,7 +109,8 @@ def format_simulation(run, label: str) -> str:
     lock = (f"locked after {sync['lock_time_periods']:.1f} periods" if sync["lock_time_periods"] is not None
             else "not locked")
     rate = (f"{sync['rate_seconds_per_day']:+.2f} s/day against the uncoupled reference clock"
-            if sync["rate_seconds_per_day"] is not None else "rate undefined (a clock stopped)")
+            if sync["rate_seconds_per_day"] is not None else "rate undefined (a clock stopped)" if judged
+            else "nothing judged: the diagnostic window is shorter than one reference period")
     lines.append(f"Synchronization: {sync['state'].upper()}  ({lock})")
     if phases:
         lines.append(f"  phase of clocks 2… minus clock 1: {phases}")

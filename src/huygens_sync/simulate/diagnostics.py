@@ -10,7 +10,7 @@ quantities are taken over a final window, ``[t_end − window_fraction·(t_end �
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -96,6 +96,8 @@ class SyncDiagnostics:
     state : str
         ``anti-phase``, ``in-phase``, ``locked`` (in lock, neither), ``drifting`` or
         ``stopped`` (any clock stopped); a single clock is ``running`` or ``stopped``.
+        ``too-short`` if the diagnostic window is shorter than one reference period, where
+        a running clock need not cross zero twice: then no clock counts as stopped.
     locked : bool
         Whether the clocks are phase- and frequency-locked over the window (False for one clock).
     phase_difference_deg : tuple of float
@@ -251,6 +253,10 @@ def diagnose(crossings: CrossingRecord, peaks: PeakRecord, *, coordinates: tuple
     results = [_clock(per_clock[k], peaks, k, name, t_start, window, reference)
                for k, name in enumerate(coordinates)]
     clocks = tuple(r[0] for r in results)
+    if window[1] - window[0] < reference.period:
+        unjudged = tuple(replace(c, stopped=False, stopped_time=None) for c in clocks)
+        no_phases = (math.nan,) * (len(clocks) - 1)
+        return Diagnostics(unjudged, SyncDiagnostics("too-short", False, no_phases, None, None), window)
     omegas = [r[1] for r in results]                # a few floats: plain Python is quickest
     mean_omega = sum(omegas) / len(omegas)
     any_stopped = any(c.stopped for c in clocks)

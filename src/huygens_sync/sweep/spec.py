@@ -45,6 +45,8 @@ _SI_UNITS = {"mass": "kg", "length": "m", "alpha": "", "c_pivot": "N·s/m", "c_a
              "impulse": "N·s", "offset": "m", "stiffness": "N/m", "damping": "N·s/m", "min_speed": "m/s"}
 SPEC_FORMAT = 1
 """Version of the :meth:`SweepSpec.to_dict` layout."""
+MAX_AXIS_VALUES = 1_000_000
+"""Most values one axis may have (``num``, or a list's length)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -279,6 +281,8 @@ def _numbers(path: str, raw: Any) -> np.ndarray:
         _required(path, raw, ("start", "stop", "num"))
         start, stop = (check_number(f"{path}.{key}", raw[key]) for key in ("start", "stop"))
         num = check_whole(f"{path}.num", raw["num"])
+        if num > MAX_AXIS_VALUES:
+            raise InvalidSystemError(f"{path}.num", f"must be at most {MAX_AXIS_VALUES}, got {num}")
         scale = raw.get("scale", "linear")
         if scale not in ("linear", "log"):
             raise InvalidSystemError(f"{path}.scale", f"must be 'linear' or 'log', got {scale!r}")

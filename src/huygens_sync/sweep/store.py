@@ -50,7 +50,7 @@ VERDICTS = ("synchronize", "no-synchronization", "uncertain", "not-applicable")
 """Codes 0-3 of ``verdict``."""
 PHASES = ("same", "opposite", "mixed", "single")
 """Codes 0-3 of ``predicted_phase``."""
-STATES = ("anti-phase", "in-phase", "locked", "drifting", "stopped", "running")
+STATES = ("anti-phase", "in-phase", "locked", "drifting", "stopped", "running", "too-short")
 """Codes 0-5 of ``state``."""
 CATEGORIES = {"verdict": VERDICTS, "predicted_phase": PHASES, "state": STATES}
 """Code table of each categorical variable."""
