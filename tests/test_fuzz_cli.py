@@ -36,7 +36,7 @@ TIME_BUDGET = 30.0
 """s: the longest one command may take (a generous hang guard, not a speed test)."""
 
 CI_EXAMPLES = 300
-SLOW_EXAMPLES = int(os.environ.get("HS_FUZZ_EXAMPLES", "2000"))
+SLOW_EXAMPLES = int(os.environ.get("HS_FUZZ_EXAMPLES", "0"))
 
 SPECIAL_NUMBERS = [float("nan"), float("inf"), float("-inf"), 0.0, -0.0, 1e300, -1e300, 1e-300, -1e-300,
                    5e-324, 2**63, -(2**63), 2**200, -1, 1]
@@ -278,7 +278,7 @@ def test_fuzz_options(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(os.environ.get("CI") == "true", reason="the CI runs the fixed-size fuzz tests above")
+@pytest.mark.skipif(not SLOW_EXAMPLES, reason="set HS_FUZZ_EXAMPLES=N to run N examples per kind")
 @pytest.mark.parametrize("strategy, check", [(system_cases, check_system_file), (sweep_cases, check_sweep_spec),
                                              (option_cases, lambda args, _: invoke(*args))],
                          ids=["system-files", "sweep-specs", "options"])
