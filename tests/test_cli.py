@@ -9,9 +9,13 @@ script's entry point); a few run as real subprocesses to check the installed ent
 from __future__ import annotations
 
 import json
+import math
+import os
 import subprocess
 import sys
+from pathlib import Path
 
+import numpy as np
 import pytest
 
 import huygens_sync as hs
@@ -317,4 +321,189 @@ def test_sweep_bad_specs_are_one_line(monkeypatch, capsys, tmp_path, text, fragm
     spec, store = tmp_path / "spec.toml", tmp_path / "s.zarr"
     spec.write_text(text, encoding="utf-8")
     assert_one_line_error(*run(monkeypatch, capsys, "sweep", str(spec), "--out", str(store)), fragment)
+    assert not store.exists()
+
+
+@pytest.mark.skipif(not Path("/dev/zero").is_char_device(), reason="needs /dev/zero")
+@pytest.mark.parametrize("command", [["analyze"], ["sweep", "--out", "never.zarr"]])
+def test_an_endless_input_is_refused_at_the_size_cap(tmp_path, command):
+    """/dev/zero never ends: it is read up to the cap, not into memory until MemoryError."""
+    result = subprocess.run([sys.executable, "-m", "huygens_sync.cli", command[0], "/dev/zero", *command[1:]],
+                            capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert_one_line_error(result.returncode, result.stdout, result.stderr, "/dev/zero", "larger than")
+    assert list(tmp_path.iterdir()) == []
+
+
+# ---- outputs never replace what is not a regular file ------------------------------------
+
+FILE_WRITERS = {
+    "simulate": (["simulate", "-p", "fixed-pivot", "-n", "5", "--out"], "run.nc"),
+    "plot": (["plot", "fig3", "--out"], "fig.png"),
+    "animate": (["animate", "-p", "fixed-pivot", "-n", "5", "--out"], "clocks.gif"),
+}
+DIRECTORY_WRITERS = {
+    "reproduce": (["reproduce", "-n", "5", "--out"], "report"),
+    "sweep": (["sweep", "SPEC", "--out"], "s.zarr"),
+}
+
+
+def _make(kind: str, path: Path) -> None:
+    """Put a ``kind`` at ``path``: what an output must not replace."""
+    import socket
+    import stat
+
+    if kind == "fifo":
+        os.mkfifo(path)
+    elif kind == "socket":
+        server = socket.socket(socket.AF_UNIX)
+        server.bind(str(path))
+        server.close()
+    elif kind == "device":
+        if os.geteuid() != 0:
+            pytest.skip("making a device node needs root")
+        os.mknod(path, 0o600 | stat.S_IFCHR, os.makedev(1, 3))   # a /dev/null of our own
+    elif kind == "directory":
+        path.mkdir()
+    else:
+        path.write_text("not a store\n", encoding="utf-8")
+
+
+def _kind_of(path: Path) -> str:
+    import stat
+
+    mode = path.lstat().st_mode
+    return next(kind for kind, test in (("fifo", stat.S_ISFIFO), ("socket", stat.S_ISSOCK), ("device", stat.S_ISCHR),
+                                        ("directory", stat.S_ISDIR), ("file", stat.S_ISREG)) if test(mode))
+
+
+def _writer_args(tmp_path: Path, args: list[str], target: Path) -> list[str]:
+    spec = tmp_path / "spec.toml"
+    spec.write_text(SMALL_SWEEP, encoding="utf-8")
+    return [str(spec) if a == "SPEC" else a for a in args] + [str(target)]
+
+
+@pytest.mark.parametrize("writer, kind", [(w, k) for w in FILE_WRITERS for k in ("fifo", "socket", "device", "directory")]
+                         + [(w, k) for w in DIRECTORY_WRITERS for k in ("fifo", "socket", "device", "file")])
+def test_an_output_never_replaces_what_it_must_not(monkeypatch, capsys, tmp_path, writer, kind):
+    args, name = {**FILE_WRITERS, **DIRECTORY_WRITERS}[writer]
+    outputs = tmp_path / "outputs"
+    outputs.mkdir()
+    target = outputs / name
+    _make(kind, target)
+    code, out, err = run(monkeypatch, capsys, *_writer_args(tmp_path, args, target))
+    assert_one_line_error(code, out, err, "--out", "refusing to replace it")
+    assert _kind_of(target) == kind
+    assert [p.name for p in outputs.iterdir()] == [name]          # no temporary left either
+
+
+READ_ONLY = [pytest.param("chmod", marks=pytest.mark.skipif(os.geteuid() == 0, reason="root writes anywhere")),
+             pytest.param("proc", marks=pytest.mark.skipif(not os.access("/proc/self", os.F_OK) or
+                                                           os.access("/proc/self", os.W_OK),
+                                                           reason="needs a /proc/self nobody may write"))]
+
+
+@pytest.mark.parametrize("place", READ_ONLY)
+@pytest.mark.parametrize("writer", [*FILE_WRITERS, *DIRECTORY_WRITERS])
+def test_an_output_into_a_read_only_place_is_one_line(monkeypatch, capsys, tmp_path, writer, place):
+    args, name = {**FILE_WRITERS, **DIRECTORY_WRITERS}[writer]
+    if place == "chmod":
+        parent = tmp_path / "read-only"
+        parent.mkdir()
+        parent.chmod(0o555)
+    else:
+        parent = Path("/proc/self")
+    try:
+        code, out, err = run(monkeypatch, capsys, *_writer_args(tmp_path, args, parent / name))
+    finally:
+        if place == "chmod":
+            parent.chmod(0o755)
+    assert_one_line_error(code, out, err, "--out", "read-only")
+    assert not (parent / name).exists()
+
+
+@pytest.mark.parametrize("writer", [*FILE_WRITERS, *DIRECTORY_WRITERS])
+def test_an_output_into_a_missing_directory_is_one_line(monkeypatch, capsys, tmp_path, writer):
+    args, name = {**FILE_WRITERS, **DIRECTORY_WRITERS}[writer]
+    code, out, err = run(monkeypatch, capsys, *_writer_args(tmp_path, args, tmp_path / "missing" / name))
+    assert_one_line_error(code, out, err, "--out", "does not exist")
+    assert not (tmp_path / "missing").exists()
+
+
+def test_the_library_writer_refuses_a_fifo_too(tmp_path):
+    from huygens_sync._files import OutputPathError
+
+    fifo = tmp_path / "run.nc"
+    os.mkfifo(fifo)
+    run = hs.simulate(hs.preset("fixed-pivot"), periods=5)
+    with pytest.raises(OutputPathError, match="is a FIFO"):
+        run.to_netcdf(fifo)
+    assert _kind_of(fifo) == "fifo" and [p.name for p in tmp_path.iterdir()] == ["run.nc"]
+
+
+# ---- no wrong output with exit 0 ---------------------------------------------------------
+
+def _strict_json(text: str):
+    def refuse(constant):
+        raise ValueError(f"{constant} is not JSON")
+    return json.loads(text, parse_constant=refuse)
+
+
+@pytest.mark.parametrize("periods", ["0.5", "5e-324"])
+def test_a_run_too_short_to_judge_is_too_short_not_stopped(monkeypatch, capsys, periods):
+    """The diagnostic window is under one period: a running clock need not cross twice in it."""
+    code, out, _ = run(monkeypatch, capsys, "simulate", "-p", "table1-sluggish", "-n", periods, "--json")
+    assert code == 0
+    summary = _strict_json(out)
+    assert summary["sync"]["state"] == "too-short"
+    assert not any(c["stopped"] for c in summary["clocks"])
+
+
+def test_a_run_of_ten_periods_is_judged(monkeypatch, capsys):
+    """The window of a 10-period run spans exactly one period: long enough to judge."""
+    code, out, _ = run(monkeypatch, capsys, "simulate", "-p", "fixed-pivot", "-n", "10", "--json")
+    assert code == 0 and _strict_json(out)["sync"]["state"] == "running"
+
+
+def test_energy_without_start_mode_is_an_error(monkeypatch, capsys):
+    assert_one_line_error(*run(monkeypatch, capsys, "simulate", "-p", "table1-sluggish", "-n", "5", "--energy", "2"),
+                          "--energy", "--start-mode")
+
+
+def test_json_has_no_nan_or_infinity(monkeypatch, capsys):
+    """A clock that never fires has NaN speeds and amplitudes: null in the JSON, not NaN."""
+    code, out, _ = run(monkeypatch, capsys, "simulate", "-p", "table1-sluggish", "-n", "20", "--json")
+    assert code == 0 and "NaN" not in out
+    from huygens_sync.cli._common import _json_text
+
+    assert _strict_json(_json_text({"a": [math.nan, -math.inf, 1.5], "b": {"c": math.inf}})) == \
+        {"a": [None, None, 1.5], "b": {"c": None}}
+
+
+@pytest.mark.parametrize("cut", [1, 100, "half"])
+def test_a_truncated_run_file_is_refused(monkeypatch, capsys, tmp_path, cut):
+    """Even the missing last byte (padding after the coordinate names) is detected."""
+    saved = tmp_path / "run.nc"
+    hs.simulate(hs.preset("table1-identical"), periods=20).to_netcdf(saved)
+    data = saved.read_bytes()
+    saved.write_bytes(data[: len(data) // 2 if cut == "half" else len(data) - cut])
+    code, out, err = run(monkeypatch, capsys, "plot", "phase", "--input", str(saved), "--out", str(tmp_path / "p.png"))
+    assert_one_line_error(code, out, err, "--input", "not a complete huygens-sync run file")
+    assert not (tmp_path / "p.png").exists()
+
+
+def test_a_complete_run_file_is_read(tmp_path):
+    from huygens_sync.plot.runs import run_from_netcdf
+
+    run = hs.simulate(hs.preset("table1-identical"), periods=20)
+    run.to_netcdf(tmp_path / "run.nc")
+    np.testing.assert_array_equal(run_from_netcdf(tmp_path / "run.nc").crossings.time, run.crossings.time)
+
+
+@pytest.mark.parametrize("num", [2**63 - 1, 2**62, 1_000_001])
+def test_a_sweep_axis_of_huge_num_is_one_line(monkeypatch, capsys, tmp_path, num):
+    spec, store = tmp_path / "spec.toml", tmp_path / "s.zarr"
+    spec.write_text(SMALL_SWEEP.replace("[40.0, 80.0]", f"{{ start = 40.0, stop = 80.0, num = {num} }}"),
+                    encoding="utf-8")
+    assert_one_line_error(*run(monkeypatch, capsys, "sweep", str(spec), "--out", str(store)), "axis.1.values.num",
+                          "at most 1000000")
     assert not store.exists()

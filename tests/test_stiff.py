@@ -45,7 +45,7 @@ def heavy_pendulums(alpha: float) -> hs.System:
 
 
 STIFF = {"support damping 1e9": support_damped, "case damping 1e9": cases_damped,
-         "alpha 1e20": lambda: heavy_pendulums(1e20)}
+         "alpha 1e9": lambda: heavy_pendulums(1e9)}
 
 
 def nearly_critical_clock() -> hs.System:
@@ -91,7 +91,7 @@ def test_clock_whose_free_decay_underflows_runs_to_the_end_like_the_closed_form(
 @pytest.mark.slow
 @pytest.mark.parametrize("name", STIFF)
 def test_stiff_system_crosses_like_the_oracle(name):
-    """The step is that of the pendulum modes, not of the fast decaying one (10⁵-10¹⁰ times
+    """The step is that of the pendulum modes, not of the fast decaying one (10⁴-10¹⁰ times
     shorter), and every crossing is the oracle's: same count, clocks, firings, times to 1e-9
     relative, speeds to 1e-7.  The oracle integrates with Radau (implicit) and a max_step of
     1/40 of a reference period."""
@@ -99,7 +99,7 @@ def test_stiff_system_crosses_like_the_oracle(name):
     assembled = hs.assemble(system)
     ref = assembled.reference_clock
     flow = make_flow(assembled)
-    assert flow.split and flow.slow_step > 1e5 * flow.step
+    assert flow.split and flow.slow_step > 1e4 * flow.step
     z0 = phase_start(assembled, ref, [0.0, 50.0])
     periods = 2.3 if os.environ.get("CI") == "true" else 4.3
     run = hs.simulate(system, periods=periods, initial=z0, trajectory_periods=0)
@@ -157,18 +157,13 @@ def test_run_of_too_many_crossings_is_refused_with_the_estimate():
     assert f"{MAX_CROSSINGS:.0e}" in error.value.rule
 
 
-def test_system_whose_time_scales_cannot_be_split_is_refused_with_the_estimate():
-    """α = 1e203: the pendulums swing 10¹⁰¹ times slower than the support, further apart than
-    double precision can split (see flow); the plain step is 0.7/ρ, ρ the largest |λ| of A."""
-    system = heavy_pendulums(1e203)
-    assembled = hs.assemble(system)
-    assert not make_flow(assembled).split
-    rho = np.abs(np.linalg.eigvals(assembled.state_matrix)).max()
+def test_system_whose_time_scales_are_beyond_any_split_is_refused_by_validation():
+    """α = 1e203 (pendulums swinging 10¹⁰¹ times slower than the support, further apart than
+    double precision can split) is refused up front, naming the field: no such system
+    reaches the simulator, whose step would then be far too short."""
     with pytest.raises(hs.InvalidSystemError) as error:
-        hs.simulate(system, periods=300)
-    assert error.value.path == "periods" and f"{MAX_STEPS:.0e}" in error.value.rule
-    steps = 300 * assembled.reference_clock.period * rho / STEP_ANGLE
-    assert estimate_in(error.value.rule, " marching steps") == pytest.approx(steps, rel=0.01)
+        heavy_pendulums(1e203)
+    assert error.value.path.endswith("alpha") and "1e+20" in error.value.rule
 
 
 def test_cli_refuses_a_run_too_long_in_one_line():

@@ -42,6 +42,7 @@ class SyncState(StrEnum):
     DRIFTING = "drifting"
     STOPPED = "stopped"
     RUNNING = "running"                    # one clock, running
+    TOO_SHORT = "too-short"                # a run too short to judge
 
 
 SYNCHRONIZED = frozenset({SyncState.ANTI_PHASE, SyncState.IN_PHASE, SyncState.LOCKED})

@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from ..system.assemble import assemble
 from ..system.config import (_reject_unknown, _require_table, load_system, read_toml, system_from_dict,
                              system_to_toml)
 from ..system.params import InvalidSystemError, System, check_number, check_whole
@@ -44,6 +45,8 @@ _AXIS_KEYS = ("parameter", "values", "factor")
 _RANGE_KEYS = ("start", "stop", "num", "scale")
 SPEC_FORMAT = 1
 """Version of the :meth:`SweepSpec.to_dict` layout."""
+MAX_AXIS_VALUES = 1_000_000
+"""Most values one axis may have (``num``, or a list's length)."""
 
 MAX_RUNS = 100_000
 """A sweep of more simulated runs (grid points × starts) is refused before its grid is built."""
@@ -250,6 +253,8 @@ def _numbers(path: str, raw: Any) -> np.ndarray:
         _required(path, raw, ("start", "stop", "num"))
         start, stop = (check_number(f"{path}.{key}", raw[key]) for key in ("start", "stop"))
         num = check_whole(f"{path}.num", raw["num"])
+        if num > MAX_AXIS_VALUES:
+            raise InvalidSystemError(f"{path}.num", f"must be at most {MAX_AXIS_VALUES}, got {num}")
         if num > MAX_RUNS:
             raise InvalidSystemError(f"{path}.num", f"{num} values, more than a sweep's limit of {MAX_RUNS} runs")
         scale = raw.get("scale", "linear")
@@ -327,10 +332,10 @@ def _check_size(base: System, periods: float, shape: list[int], starts: int) -> 
 
 
 def _check_grid(spec: SweepSpec) -> None:
-    """Build the system at every grid point; report the first that breaks a rule."""
+    """Build and assemble the system at every grid point; report the first that breaks a rule."""
     for index in np.ndindex(spec.shape):
         try:
-            spec.system_at(index)
+            assemble(spec.system_at(index))
         except InvalidSystemError as error:
             at = ", ".join(_describe(axis, k) for axis, k in zip(spec.axes, index))
             number = next((n for n, axis in enumerate(spec.axes, start=1) if axis.parameter == error.path), None)

@@ -52,15 +52,15 @@ from pathlib import Path
 import numpy as np
 
 from ..system.params import InvalidSystemError
-from ..vocabulary import PendulumPhase, Verdict
+from ..vocabulary import PendulumPhase, SyncState, Verdict
 from .spec import SweepSpec
 
 VERDICTS = tuple(Verdict)
 """Codes 0-3 of ``verdict``."""
 PHASES = tuple(PendulumPhase)
 """Codes 0-4 of ``predicted_phase`` (``none``, a free support's rigid-body mode, is never favoured)."""
-STATES = ("anti-phase", "in-phase", "locked", "drifting", "stopped", "running")
-"""Codes 0-5 of ``state``."""
+STATES = tuple(SyncState)
+"""Codes 0-6 of ``state`` (``too-short`` last: older codes keep their meaning)."""
 CATEGORIES = {"verdict": VERDICTS, "predicted_phase": PHASES, "state": STATES}
 """Code table of each categorical variable."""
 STORE_MARK = "huygens-sync sweep"
