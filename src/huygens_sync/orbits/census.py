@@ -29,6 +29,7 @@ from ..simulate.diagnostics import wrap_degrees
 from ..simulate.ensemble import simulate_ensemble
 from ..simulate.start import lagging_start
 from ..system.params import InvalidSystemError, System, check_number, check_whole
+from ..vocabulary import SyncState
 from .orbit import LockedOrbit, onto_section, newton
 from .period import OrbitError, Propagator
 
@@ -41,7 +42,7 @@ SAME_PHASE_DEG = 1e-3
 BASIN_MATCH_DEG = 10.0
 """A locked run belongs to the stable state whose phase differences are within this."""
 
-OUTCOMES = ("drifting", "stopped", "other")
+OUTCOMES = (SyncState.DRIFTING, SyncState.STOPPED, "other")
 """Basin outcomes besides the stable orbits: not locked, a clock stopped, locked elsewhere."""
 
 
@@ -238,10 +239,10 @@ def _basins(census: Census, count: int, seed: int, periods: float | None, progre
     outcome = []
     for run in runs:
         sync = run.diagnostics.sync
-        if sync.state == "stopped":
-            outcome.append("stopped")
+        if sync.state in (SyncState.STOPPED, SyncState.DRIFTING):
+            outcome.append(sync.state)
         elif not sync.locked:
-            outcome.append("drifting")
+            outcome.append(SyncState.DRIFTING)
         else:
             outcome.append(_nearest(sync.phase_difference_deg, stable))
     return Basins(start_lags_deg=lags, outcome=tuple(outcome), periods=float(periods), seed=seed)

@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..system.reference import ReferenceClock
+from ..vocabulary import SyncState, phase_state
 from .record import CrossingRecord, PeakRecord
 
 SECONDS_PER_DAY = 86400.0
@@ -93,7 +94,7 @@ class SyncDiagnostics:
 
     Attributes
     ----------
-    state : str
+    state : SyncState
         ``anti-phase``, ``in-phase``, ``locked`` (in lock, neither), ``drifting`` or
         ``stopped`` (any clock stopped); a single clock is ``running`` or ``stopped``.
         ``too-short`` if the diagnostic window is shorter than one reference period, where
@@ -256,13 +257,13 @@ def diagnose(crossings: CrossingRecord, peaks: PeakRecord, *, coordinates: tuple
     if window[1] - window[0] < reference.period:
         unjudged = tuple(replace(c, stopped=False, stopped_time=None) for c in clocks)
         no_phases = (math.nan,) * (len(clocks) - 1)
-        return Diagnostics(unjudged, SyncDiagnostics("too-short", False, no_phases, None, None), window)
+        return Diagnostics(unjudged, SyncDiagnostics(SyncState.TOO_SHORT, False, no_phases, None, None), window)
     omegas = [r[1] for r in results]                # a few floats: plain Python is quickest
     mean_omega = sum(omegas) / len(omegas)
     any_stopped = any(c.stopped for c in clocks)
     rate = None if any_stopped else (mean_omega / reference.omega_nd - 1.0) * SECONDS_PER_DAY
     if len(clocks) == 1:
-        state = "stopped" if any_stopped else "running"
+        state = SyncState.STOPPED if any_stopped else SyncState.RUNNING
         return Diagnostics(clocks, SyncDiagnostics(state, False, (), None, rate), window)
 
     series = [_phase_difference(per_clock[k], per_clock[0]) for k in range(1, len(clocks))]
@@ -287,13 +288,9 @@ def diagnose(crossings: CrossingRecord, peaks: PeakRecord, *, coordinates: tuple
         lock_time = min(map(float, after)) if after else last_bad  # the last sample was out of band
 
     if any_stopped:
-        state = "stopped"
+        state = SyncState.STOPPED
     elif not locked:
-        state = "drifting"
-    elif all(abs(d) <= tolerances.state_deg for d in wrapped):
-        state = "in-phase"
-    elif len(clocks) == 2 and abs(wrapped[0]) >= 180.0 - tolerances.state_deg:
-        state = "anti-phase"
+        state = SyncState.DRIFTING
     else:
-        state = "locked"
+        state = phase_state(wrapped, tolerances.state_deg)
     return Diagnostics(clocks, SyncDiagnostics(state, locked, wrapped, lock_time, rate), window)
