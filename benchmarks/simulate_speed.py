@@ -31,10 +31,10 @@ import scipy  # noqa: E402
 
 import huygens_sync as hs  # noqa: E402
 from huygens_sync.system.reference import reference_clock  # noqa: E402
-from huygens_sync.simulate.engine import run_flow  # noqa: E402
-from huygens_sync.simulate.flow import make_flow  # noqa: E402
-from huygens_sync.simulate.run import COINCIDENCE  # noqa: E402
-from huygens_sync.simulate.start import phase_start  # noqa: E402
+from huygens_sync.simulation.engine import run_flow  # noqa: E402
+from huygens_sync.simulation.flow import make_flow  # noqa: E402
+from huygens_sync.simulation.run import COINCIDENCE  # noqa: E402
+from huygens_sync.simulation.start import phase_start  # noqa: E402
 from huygens_sync.system.assemble import assemble  # noqa: E402
 from oracle import integrate  # noqa: E402
 

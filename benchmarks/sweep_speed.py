@@ -30,9 +30,9 @@ from threadpoolctl import threadpool_limits
 
 import huygens_sync as hs
 from huygens_sync.system.reference import reference_clock
-from huygens_sync.simulate.engine import run_flow
-from huygens_sync.simulate.flow import make_flow
-from huygens_sync.simulate.start import phase_start
+from huygens_sync.simulation.engine import run_flow
+from huygens_sync.simulation.flow import make_flow
+from huygens_sync.simulation.start import phase_start
 from huygens_sync.sweep.runner import run_sweep
 from huygens_sync.sweep.spec import sweep_from_dict
 

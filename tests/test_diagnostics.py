@@ -18,11 +18,11 @@ from hypothesis import strategies as st
 
 import huygens_sync as hs
 from huygens_sync.system.reference import reference_clock
-from huygens_sync.simulate.diagnostics import (
+from huygens_sync.simulation.diagnostics import (
     ClockDiagnostics, Diagnostics, LockTolerances, SyncDiagnostics, clock_phases, diagnose,
     phase_difference, wrap_degrees,
 )
-from huygens_sync.simulate.record import CrossingRecord, PeakRecord
+from huygens_sync.simulation.record import CrossingRecord, PeakRecord
 
 REF = reference_clock(hs.preset("fixed-pivot").clocks[0].pendulum, 9.80665)
 OMEGA = REF.omega_nd

@@ -10,7 +10,7 @@ import pytest
 from scipy.linalg import expm
 
 import huygens_sync as hs
-from huygens_sync.simulate.flow import CELLS, STEP_ANGLE, TAYLOR_TOLERANCE, _well_scaled, make_flow
+from huygens_sync.simulation.flow import CELLS, STEP_ANGLE, TAYLOR_TOLERANCE, _well_scaled, make_flow
 from huygens_sync.system.assemble import state_matrix
 
 CASES = ("fixed-pivot", "table1-identical", "table1-sluggish", "table2-sluggish", "table3-identical")

@@ -14,15 +14,15 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "huygens_sync"
 ALLOWED = {
     "system": set(),
     "analysis": {"system"},
-    "simulate": {"system"},
-    "orbits": {"system", "simulate"},
-    "sweep": {"system", "analysis", "simulate", "orbits"},
-    "plot": {"system", "analysis", "simulate", "orbits", "sweep"},
-    "report": {"system", "analysis", "simulate", "orbits", "sweep", "plot"},
+    "simulation": {"system"},
+    "orbits": {"system", "simulation"},
+    "sweep": {"system", "analysis", "simulation", "orbits"},
+    "plot": {"system", "analysis", "simulation", "orbits", "sweep"},
+    "report": {"system", "analysis", "simulation", "orbits", "sweep", "plot"},
 }
 """Subpackage -> the subpackages it may import (top-level private modules are shared by all)."""
 
-DELEGATIONS = {("huygens_sync.simulate.run", "huygens_sync.plot.runs")}
+DELEGATIONS = {("huygens_sync.simulation.run", "huygens_sync.plot.runs")}
 """Lazy imports inside a result's ``.plot()`` method, which hands the result to the plotting
 edge (python-control's pattern): the only arrows allowed to point down."""
 
@@ -75,8 +75,8 @@ def test_each_layer_imports_only_from_the_layers_above_it(module):
             assert other in ALLOWED[own], f"{module} imports {target}: {own}/ may not import {other}/"
 
 
-def test_simulate_does_not_import_analysis():
-    offenders = [m for m in MODULES if layer(m) == "simulate"
+def test_simulation_does_not_import_analysis():
+    offenders = [m for m in MODULES if layer(m) == "simulation"
                  and any(layer(t) == "analysis" for t in imports_of(MODULES[m], top_level_only=False))]
     assert offenders == []
 
@@ -107,5 +107,15 @@ def test_no_import_circles():
 
 
 def test_the_walker_sees_imports():
-    """The walker is not blind: simulate/run.py imports the system layer."""
-    assert "huygens_sync.system.assemble" in imports_of(MODULES["huygens_sync.simulate.run"], top_level_only=True)
+    """The walker is not blind: simulation/run.py imports the system layer."""
+    assert "huygens_sync.system.assemble" in imports_of(MODULES["huygens_sync.simulation.run"], top_level_only=True)
+
+
+def test_the_simulator_subpackage_is_not_hidden_by_the_verb():
+    """``hs.simulate`` is the function, and the subpackage behind it imports by its own name."""
+    import importlib
+
+    import huygens_sync as hs
+
+    start = importlib.import_module("huygens_sync.simulation.start")
+    assert callable(hs.simulate) and hs.simulation.start is start

@@ -18,7 +18,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import huygens_sync as hs
-from huygens_sync.simulate.diagnostics import wrap_degrees
+from huygens_sync.simulation.diagnostics import wrap_degrees
 from huygens_sync.system.paths import with_parameter
 
 from return_map import difference_jacobian, per_period_rate, section_distances

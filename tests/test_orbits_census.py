@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import huygens_sync as hs
-from huygens_sync.simulate.diagnostics import wrap_degrees
+from huygens_sync.simulation.diagnostics import wrap_degrees
 
 from return_map import return_map, state_scale
 

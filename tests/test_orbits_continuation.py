@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import huygens_sync as hs
-from huygens_sync.simulate.diagnostics import phase_difference
+from huygens_sync.simulation.diagnostics import phase_difference
 from huygens_sync.system.paths import with_parameter
 
 LENGTH = "clock.1.pendulum.length"

@@ -20,7 +20,7 @@ import huygens_sync as hs  # noqa: E402
 from huygens_sync.orbits import ArnoldTongue, Basins, BifurcationEvent, Branch, BranchPoint, Census, Continuation  # noqa: E402
 from huygens_sync.plot import orbit_data as od  # noqa: E402
 from huygens_sync.plot import orbits as po  # noqa: E402
-from huygens_sync.simulate.diagnostics import wrap_degrees  # noqa: E402
+from huygens_sync.simulation.diagnostics import wrap_degrees  # noqa: E402
 from huygens_sync.system.paths import with_parameter  # noqa: E402
 
 

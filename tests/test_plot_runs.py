@@ -16,7 +16,7 @@ import pytest  # noqa: E402
 
 import huygens_sync as hs  # noqa: E402
 from huygens_sync.plot import runs  # noqa: E402
-from huygens_sync.simulate.diagnostics import phase_difference, wrap_degrees  # noqa: E402
+from huygens_sync.simulation.diagnostics import phase_difference, wrap_degrees  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -33,9 +33,9 @@ from scipy.linalg import eigh, expm
 
 import huygens_sync as hs
 from huygens_sync.system.reference import reference_clock
-from huygens_sync.simulate.run import COINCIDENCE
-from huygens_sync.simulate.diagnostics import phase_difference
-from huygens_sync.simulate.start import phase_start
+from huygens_sync.simulation.run import COINCIDENCE
+from huygens_sync.simulation.diagnostics import phase_difference
+from huygens_sync.simulation.start import phase_start
 
 from oracle import first_order_matrix, integrate
 
@@ -543,7 +543,7 @@ def test_pendulum_found_past_zero_fires_at_once(monkeypatch):
     starts on the side opposite to its displacement: the clock then fires at t = 0 in the
     direction +side → −side, is set exactly to zero, and from (0, v0 − Δv) it is the
     closed-form clock."""
-    engine = importlib.import_module("huygens_sync.simulate.engine")   # hs.simulate is the function
+    engine = importlib.import_module("huygens_sync.simulation.engine")   # hs.simulate is the function
     real = engine.initial_sides
     monkeypatch.setattr(engine, "initial_sides", lambda flow, z: -real(flow, z))
     system = hs.preset("fixed-pivot")

@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 
 import huygens_sync as hs
-from huygens_sync.simulate.flow import STEP_ANGLE, make_flow
-from huygens_sync.simulate.run import COINCIDENCE, MAX_CROSSINGS, MAX_STEPS
-from huygens_sync.simulate.start import phase_start
+from huygens_sync.simulation.flow import STEP_ANGLE, make_flow
+from huygens_sync.simulation.run import COINCIDENCE, MAX_CROSSINGS, MAX_STEPS
+from huygens_sync.simulation.start import phase_start
 from huygens_sync.sweep.spec import MAX_RUNS, MAX_SWEEP_CROSSINGS, sweep_from_dict
 
 from oracle import integrate

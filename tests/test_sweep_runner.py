@@ -22,7 +22,7 @@ import xarray as xr
 
 import huygens_sync as hs
 from huygens_sync.system.reference import reference_clock
-from huygens_sync.simulate.start import phase_start
+from huygens_sync.simulation.start import phase_start
 from huygens_sync.sweep import PHASES, STATES, VERDICTS, decode, run_sweep, runner, store, sweep_from_dict
 from huygens_sync.system.params import InvalidSystemError
 

@@ -1,4 +1,4 @@
-"""Partial synchrony (simulate/synchrony.py) on constructed phase series with known answers."""
+"""Partial synchrony (simulation/synchrony.py) on constructed phase series with known answers."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from huygens_sync.simulate.diagnostics import SECONDS_PER_DAY
-from huygens_sync.simulate.record import CrossingRecord
-from huygens_sync.simulate.synchrony import clusters, order_parameter, pair_sync
+from huygens_sync.simulation.diagnostics import SECONDS_PER_DAY
+from huygens_sync.simulation.record import CrossingRecord
+from huygens_sync.simulation.synchrony import clusters, order_parameter, pair_sync
 
 T_END = 2000.0
 

@@ -17,9 +17,9 @@ from .analysis.modes import mode_start
 from .analysis.predict import Prediction, PredictionThresholds
 from .orbits import (ArnoldTongue, Branch, Census, Continuation, LockedOrbit, OrbitError, arnold_tongue,
                      continue_orbit, find_orbit, locked_states)
-from .simulate.diagnostics import Diagnostics, LockTolerances
-from .simulate.ensemble import simulate_ensemble
-from .simulate.run import Simulation, simulate
+from .simulation.diagnostics import Diagnostics, LockTolerances
+from .simulation.ensemble import simulate_ensemble
+from .simulation.run import Simulation, simulate
 from .system.assemble import AssembledSystem, assemble
 from .system.config import load_system, system_from_dict, system_to_toml
 from .system.dimensionless import CaseParameters, PaperParameters

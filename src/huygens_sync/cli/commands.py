@@ -64,7 +64,7 @@ def simulate_command(
 ) -> None:
     """Simulate the full impulsive model exactly and say what happens: lock, phase, rate."""
     from .._progress import ProgressBar
-    from ..simulate.run import simulate
+    from ..simulation.run import simulate
 
     system, label = _system_from(system_file, preset_name)
     if out is not None:

@@ -158,7 +158,7 @@ def _run_for(system_file, preset_name, input_file, periods, *, whole_trajectory:
             return run_from_netcdf(input_file)
         except RunFileError as error:
             _fail(f"--input: {error}")
-    from ..simulate.run import simulate
+    from ..simulation.run import simulate
 
     system, label = _system_from(system_file, preset_name)
     # The whole run is sampled, at most MAX_SAMPLES states (fewer per period for long runs).

@@ -25,9 +25,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..simulate.diagnostics import wrap_degrees
-from ..simulate.ensemble import simulate_ensemble
-from ..simulate.start import lagging_start
+from ..simulation.diagnostics import wrap_degrees
+from ..simulation.ensemble import simulate_ensemble
+from ..simulation.start import lagging_start
 from ..system.params import InvalidSystemError, System, check_number, check_whole
 from ..vocabulary import SyncState
 from .orbit import LockedOrbit, onto_section, newton

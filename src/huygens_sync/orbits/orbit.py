@@ -21,8 +21,8 @@ from typing import Sequence
 
 import numpy as np
 
-from ..simulate.diagnostics import SECONDS_PER_DAY, LockTolerances, wrap_degrees
-from ..simulate.start import start_state
+from ..simulation.diagnostics import SECONDS_PER_DAY, LockTolerances, wrap_degrees
+from ..simulation.start import start_state
 from ..system.assemble import assemble
 from ..system.params import InitialState, System, check_number, check_whole
 from ..vocabulary import phase_state

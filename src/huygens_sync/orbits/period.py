@@ -21,7 +21,7 @@ mean over the group's firing orders of their products, which is what central dif
 of the map measure.  ``G`` itself ends a time τ after a crossing, so
 ``DG = M + f(z_T) ∇t_c`` with ∇t_c the gradient of clock 1's crossing time.
 
-The firing times come from the compiled event loop (:mod:`..simulate.kernel`), exact to
+The firing times come from the compiled event loop (:mod:`..simulation.kernel`), exact to
 round-off; states at the firings are recomputed from them by superposition.
 """
 
@@ -35,9 +35,9 @@ from functools import cached_property
 import numpy as np
 import scipy.linalg
 
-from ..simulate.engine import initial_sides, run_flow
-from ..simulate.flow import make_flow
-from ..simulate.run import COINCIDENCE
+from ..simulation.engine import initial_sides, run_flow
+from ..simulation.flow import make_flow
+from ..simulation.run import COINCIDENCE
 from ..system.assemble import AssembledSystem, assemble
 from ..system.params import System
 
@@ -119,7 +119,7 @@ class Propagator:
         seconds: :meth:`run` without its records, calling the compiled loop straight into
         buffers kept between calls (a return map runs a period at a time, thousands of times;
         not for use from several threads at once)."""
-        from ..simulate import kernel
+        from ..simulation import kernel
 
         flow = self.flow
         z = np.array(z0, dtype=np.float64)

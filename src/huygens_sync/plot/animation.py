@@ -20,7 +20,7 @@ from typing import Callable
 import numpy as np
 
 from .._files import atomic_write
-from ..simulate.diagnostics import wrap_degrees
+from ..simulation.diagnostics import wrap_degrees
 from .runs import break_at_wraps, clock_labels, n_clocks, phase_difference_series
 
 SUFFIXES = (".gif", ".mp4")

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..simulate.diagnostics import wrap_degrees
+from ..simulation.diagnostics import wrap_degrees
 from ..system.paths import SI_UNITS
 
 ORBIT_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#e377c2", "#17becf", "#bcbd22", "#8c8c00")

@@ -280,7 +280,7 @@ def fig6_steady_state(system: System | Analysis, *, periods: float = 300, magnif
     analysis = _analysis(system)
     i, j = _pair(analysis, coordinates)
     if simulation is None:
-        from ..simulate.run import simulate
+        from ..simulation.run import simulate
         simulation = simulate(analysis.system, periods=periods, samples_per_period=samples_per_period,
                               trajectory_periods=shown_periods)
     velocity = simulation.samples[:, analysis.assembled.size:] / simulation.reference.v_P

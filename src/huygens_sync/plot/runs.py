@@ -1,6 +1,6 @@
 """Figures of one simulated run: phase difference, speeds, frequencies, support, phase plane.
 
-Every function takes a :class:`~huygens_sync.simulate.run.Simulation` or a saved run read
+Every function takes a :class:`~huygens_sync.simulation.run.Simulation` or a saved run read
 back by :func:`run_from_netcdf` (anything with the same attributes), draws on ``ax`` (a new
 figure when None) and returns the Axes.  What is drawn comes from the small pure helpers
 (``*_series``), which return plain arrays.  Time is in reference periods T (the uncoupled
@@ -18,9 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..simulate.diagnostics import (ClockDiagnostics, Diagnostics, SyncDiagnostics,
+from ..simulation.diagnostics import (ClockDiagnostics, Diagnostics, SyncDiagnostics,
                                     phase_difference, wrap_degrees)
-from ..simulate.record import CrossingRecord, PeakRecord
+from ..simulation.record import CrossingRecord, PeakRecord
 
 TIME_LABEL = "time (reference periods)"
 
@@ -144,7 +144,7 @@ def clock_labels(run) -> list[str]:
 def phase_difference_series(run) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """Per clock 2 … N: (times in periods, unwrapped difference deg, wrapped into (−180, 180] deg).
 
-    The difference is :func:`~huygens_sync.simulate.diagnostics.phase_difference` against
+    The difference is :func:`~huygens_sync.simulation.diagnostics.phase_difference` against
     clock 1, at the crossings of the clock.
     """
     series = [phase_difference(run.crossings, k) for k in range(1, n_clocks(run))]

@@ -13,9 +13,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from ..analysis.analyze import analyze
-from ..simulate.ensemble import simulate_ensemble
-from ..simulate.run import Simulation
-from ..simulate.start import phase_start
+from ..simulation.ensemble import simulate_ensemble
+from ..simulation.run import Simulation
+from ..simulation.start import phase_start
 from ..system.presets import preset
 from ..vocabulary import EXPECTED_STATE, SYNCHRONIZED, Agreement, agreement
 

@@ -28,8 +28,8 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from ..analysis.analyze import analyze
-from ..simulate.run import simulate
-from ..simulate.start import phase_start
+from ..simulation.run import simulate
+from ..simulation.start import phase_start
 from ..system.assemble import assemble
 from ..system.params import InvalidSystemError, System, check_whole
 from .spec import SweepSpec

@@ -38,7 +38,7 @@ from ..system.params import InvalidSystemError, System, check_number, check_whol
 from ..system.paths import parameter_paths as sweepable_parameters
 from ..system.paths import unknown_parameter as _unknown_parameter
 from ..system.presets import preset
-from ..simulate.run import check_run_size
+from ..simulation.run import check_run_size
 
 _TOP_KEYS = ("system", "preset", "description", "periods", "window_fraction", "axis", "starts")
 _AXIS_KEYS = ("parameter", "values", "factor")

@@ -24,7 +24,7 @@ from .._files import atomic_write
 
 
 def simulation_dataset(run):
-    """Build the Dataset of a :class:`~huygens_sync.simulate.run.Simulation`."""
+    """Build the Dataset of a :class:`~huygens_sync.simulation.run.Simulation`."""
     import xarray as xr
 
     from ..system.config import system_to_toml
