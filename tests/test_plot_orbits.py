@@ -47,18 +47,6 @@ def detuned():
     return hs.continue_orbit(system, "clock.1.pendulum.length", 1.001 * length, steps=10, orbits=(orbit,))
 
 
-@pytest.fixture
-def fig():
-    figure = plt.figure(layout="constrained")
-    yield figure
-    plt.close(figure)
-
-
-@pytest.fixture
-def ax(fig):
-    return fig.subplots()
-
-
 def lines(ax, gid_prefix):
     return [line for line in ax.get_lines() if (line.get_gid() or "").startswith(gid_prefix)]
 

@@ -15,18 +15,6 @@ from huygens_sync.plot import sweep_maps as sm  # noqa: E402
 from sweep_stores import make_sweep, sweep_1d, sweep_2d, written_store  # noqa: E402
 
 
-@pytest.fixture
-def fig():
-    figure = plt.figure(layout="constrained")
-    yield figure
-    plt.close(figure)
-
-
-@pytest.fixture
-def ax(fig):
-    return fig.subplots()
-
-
 def _mesh(ax, label):
     found = [c for c in ax.collections if c.get_label() == label]
     assert len(found) == 1, [c.get_label() for c in ax.collections]

@@ -8,7 +8,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 import time
 from dataclasses import dataclass
@@ -244,8 +243,3 @@ def _keyed(coordinates: tuple[str, ...], z: np.ndarray) -> dict:
     n = len(coordinates)
     return {"displacement": dict(zip(coordinates, map(float, z[:n]))),
             "velocity": dict(zip(coordinates, map(float, z[n:])))}
-
-
-def summary_json(run: Simulation) -> str:
-    """The JSON summary as text (also stored in the netCDF attributes)."""
-    return json.dumps(run.to_dict(), indent=2, ensure_ascii=False)
