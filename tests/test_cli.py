@@ -86,8 +86,26 @@ def test_analyze_file_gives_the_same_json_as_its_preset(monkeypatch, capsys, tmp
     file.write_text(out, encoding="utf-8")
     from_file = json.loads(run(monkeypatch, capsys, "analyze", str(file), "--json")[1])
     from_preset = json.loads(run(monkeypatch, capsys, "analyze", "-p", "table2-identical", "--json")[1])
-    assert from_file["prediction"] == from_preset["prediction"]
-    assert from_file["modes"] == from_preset["modes"]
+    # the file's numbers are rounded to 12 digits for reading: the analysis agrees to about that
+    for key, value in from_preset["prediction"].items():
+        if isinstance(value, float):
+            assert from_file["prediction"][key] == pytest.approx(value, rel=1e-9), key
+        elif key != "reason":
+            assert from_file["prediction"][key] == value, key
+    for a, b in zip(from_file["modes"], from_preset["modes"]):
+        assert a["frequency_ratio"] == pytest.approx(b["frequency_ratio"], rel=1e-9)
+        assert a["decay_rate_ratio"] == pytest.approx(b["decay_rate_ratio"], rel=1e-8)
+        assert a["vector"] == pytest.approx(b["vector"], rel=1e-8, abs=1e-12)
+
+
+def test_presets_show_writes_round_numbers_with_units(monkeypatch, capsys):
+    code, out, _ = run(monkeypatch, capsys, "presets", "--show", "table1-sluggish")
+    assert code == 0
+    assert "alpha = 0.011\n" in out and "0.011000000000000001" not in out
+    assert "mass = 66.0" in out and "# kg" in out and "# N·s/m" in out and "# m/s²" in out
+    numbers = [line.split("=")[1].split("#")[0].strip() for line in out.splitlines()
+               if "=" in line and not line.startswith(("description", "name"))]
+    assert all(len(n.replace("-", "").replace(".", "").lstrip("0").split("e")[0]) <= 12 for n in numbers)
 
 
 def test_analyze_tables_name_the_verdict(monkeypatch, capsys):

@@ -100,7 +100,7 @@ def presets_command(
     """List the paper's cases, or print one as a system file."""
     if show is not None:
         system, _ = _system_from(None, show)
-        typer.echo(system_to_toml(system, description=preset_description(show)), nl=False)
+        typer.echo(system_to_toml(system, description=preset_description(show), digits=12, units=True), nl=False)
         return
     width = max(len(name) for name in preset_names())
     for name in preset_names():

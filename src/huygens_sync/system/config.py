@@ -40,6 +40,7 @@ from typing import Any
 
 from .params import (MAGNITUDE, Case, Clock, Escapement, InitialState, InvalidSystemError, Pendulum,
                      Support, System, check_number)
+from .paths import SI_UNITS
 
 _TOP_KEYS = ("gravity", "support", "clock", "description", "initial")
 _CLOCK_KEYS = ("name", "pendulum", "case", "escapement")
@@ -154,23 +155,40 @@ def _reject_unknown(path: str, raw: dict, allowed) -> None:
             raise InvalidSystemError(f"{path}.{key}" if path else key, f"unknown key{suggestion}")
 
 
-def system_to_toml(system: System, *, description: str | None = None) -> str:
-    """Write ``system`` as a system file that :func:`load_system` reads back unchanged."""
+def system_to_toml(system: System, *, description: str | None = None, digits: int | None = None,
+                   units: bool = False) -> str:
+    """Write ``system`` as a system file.
+
+    By default every number is written exactly, so that :func:`load_system` reads the same
+    system back.  ``digits`` rounds them to that many significant digits instead (a file for
+    a person to read and edit: ``0.011`` rather than ``0.011000000000000001``), and ``units``
+    adds each value's SI unit as a comment.
+    """
+    def number(value: float) -> str:
+        return repr(value) if digits is None else repr(float(f"{value:.{digits}g}"))
+
+    def entries(obj) -> list[str]:
+        rows = [(f"{f.name} = {number(getattr(obj, f.name))}", SI_UNITS[f.name]) for f in fields(obj)]
+        if not units:
+            return [row for row, _ in rows]
+        width = max(len(row) for row, _ in rows)
+        return [f"{row:<{width}}  # {unit}" if unit else row for row, unit in rows]
+
     lines = []
     if description:
         lines.append(f"description = {_toml_string(description)}")
-    lines.append(f"gravity = {system.gravity!r}")
+    lines.append(f"gravity = {number(system.gravity)}" + ("  # m/s²" if units else ""))
     if system.support is not None:
-        lines += ["", "[support]", *_toml_fields(system.support)]
+        lines += ["", "[support]", *entries(system.support)]
     for clock in system.clocks:
         lines += ["", "[[clock]]"]
         if clock.name is not None:
             lines.append(f"name = {_toml_string(clock.name)}")
-        lines += ["[clock.pendulum]", *_toml_fields(clock.pendulum)]
+        lines += ["[clock.pendulum]", *entries(clock.pendulum)]
         if clock.case is not None:
-            lines += ["[clock.case]", *_toml_fields(clock.case)]
+            lines += ["[clock.case]", *entries(clock.case)]
         if clock.escapement != Escapement():
-            lines += ["[clock.escapement]", *_toml_fields(clock.escapement)]
+            lines += ["[clock.escapement]", *entries(clock.escapement)]
     if system.initial is not None:
         lines += ["", "[initial]"]
         for f in fields(system.initial):
@@ -178,10 +196,6 @@ def system_to_toml(system: System, *, description: str | None = None) -> str:
                 pairs = ", ".join(f"{name} = {value!r}" for name, value in values)
                 lines.append(f"{f.name} = {{ {pairs} }}")
     return "\n".join(lines) + "\n"
-
-
-def _toml_fields(obj) -> list[str]:
-    return [f"{f.name} = {getattr(obj, f.name)!r}" for f in fields(obj)]
 
 
 def _toml_string(text: str) -> str:
