@@ -525,3 +525,25 @@ def test_a_sweep_axis_of_huge_num_is_one_line(monkeypatch, capsys, tmp_path, num
     assert_one_line_error(*run(monkeypatch, capsys, "sweep", str(spec), "--out", str(store)), "axis.1.values.num",
                           "at most 1000000")
     assert not store.exists()
+
+
+def test_record_all_or_last_n_sets_the_saved_trajectory(monkeypatch, capsys, tmp_path):
+    """--record all keeps the whole run's trajectory in the netCDF file (20 samples a period),
+    --record 'last N' its last N periods; anything else is one line and status 2."""
+    import xarray as xr
+
+    for record, span in (("all", 300.0), ("last 50", 50.0)):
+        out = tmp_path / f"{record.replace(' ', '')}.nc"
+        code, _, _ = run(monkeypatch, capsys, "simulate", "-p", "table1-sluggish", "-n", "300", "-q",
+                         "--record", record, "--out", str(out))
+        assert code == 0
+        with xr.open_dataset(out) as ds:
+            assert ds.sizes["time"] == int(round(20 * span)) + 1
+    for bad in ("some", "last", "last -3", "last nan"):
+        code, _, err = run(monkeypatch, capsys, "simulate", "-p", "table1-sluggish", "-n", "5", "--record", bad)
+        assert code == 2 and "--record" in err and len(err.strip().splitlines()) == 1
+
+
+def test_animate_help_says_it_is_stroboscopic(monkeypatch, capsys):
+    code, out, _ = run(monkeypatch, capsys, "animate", "--help")
+    assert code == 0 and "stroboscopic" in " ".join(out.split())

@@ -60,6 +60,9 @@ def simulate_command(
                                                      "behind clock 1 (once for all, or once per clock k ≥ 2)."),
     window_fraction: float = typer.Option(0.1, "--window-fraction",
                                           help="Final fraction of the run the diagnostics average over."),
+    record: str = typer.Option("last 200", "--record", metavar="all|last N",
+                               help="How much trajectory --out keeps: all of the run, or its last N periods "
+                                    "(20 samples a period; the firing record is always whole)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
     """Simulate the full impulsive model exactly and say what happens: lock, phase, rate."""
@@ -67,6 +70,7 @@ def simulate_command(
     from ..simulation.run import simulate
 
     system, label = _system_from(system_file, preset_name)
+    recorded = _record_periods(record, periods)
     if out is not None:
         _check_output("--out", out)
     if energy is not None and start_mode is None:
@@ -81,7 +85,7 @@ def simulate_command(
             initial = mode_start(system, start_mode, energy=1.0 if energy is None else energy)
         with ProgressBar(f"simulating {periods:g} periods", enabled=not quiet) as bar:
             run = simulate(system, periods=periods, initial=initial, phases=phase or None,
-                           window_fraction=window_fraction, progress=bar.callback)
+                           window_fraction=window_fraction, trajectory_periods=recorded, progress=bar.callback)
     except InvalidSystemError as error:
         _fail(f"{label}: {error}")
     if out is not None:
@@ -90,6 +94,21 @@ def simulate_command(
     typer.echo(_json_text(run.to_dict()) if as_json else format_simulation(run, label))
     if out is not None and not as_json:
         typer.echo(f"wrote {out}")
+
+
+def _record_periods(record: str, periods: float) -> float:
+    """--record ``all`` or ``last N`` as the trajectory span in periods, or one line and status 2."""
+    words = record.split()
+    if words == ["all"]:
+        return periods
+    if len(words) == 2 and words[0] == "last":
+        try:
+            span = float(words[1])
+        except ValueError:
+            span = None
+        if span is not None:
+            return _positive_option("--record", span)
+    _fail(f"--record: must be 'all' or 'last N' (N periods), got {record!r}")
 
 
 @app.command("presets")

@@ -36,6 +36,7 @@ def plot_command(
     out: Path = typer.Option(..., "--out", "-o", metavar="FILE", help="Output figure: .png, .svg or .pdf."),
     periods: float = typer.Option(1000.0, "--periods", "-n", help="Run length when simulating, reference periods."),
     coordinates: str = typer.Option("x1,x2", "--coordinates", help="For phase-plane: two coordinate names."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar while simulating."),
 ) -> None:
     """Draw one figure: the paper's Figs. 3-6 for any system, a simulated run, or a sweep map."""
     if kind not in KINDS:
@@ -69,7 +70,7 @@ def plot_command(
         fig, ax = plt.subplots(figsize=(7, 5))
         _paper_figure(kind, system_file, preset_name, ax)
     else:
-        run = _run_for(system_file, preset_name, input_file, periods)
+        run = _run_for(system_file, preset_name, input_file, periods, quiet=quiet)
         from ..plot import runs
 
         if kind == "run":
@@ -94,7 +95,11 @@ def plot_command(
     typer.echo(f"wrote {out}")
 
 
-@app.command("animate")
+@app.command("animate", help=(
+    "Animate the pendulums, cases and (magnified) support, with the phase difference.\n\n"
+    "A long run is shown stroboscopically: the frames are just over a whole number of periods apart, so "
+    "the pendulums seem to swing slowly while every frame still shows them all at one instant (the title "
+    "says so, with the spacing)."))
 def animate_command(
     system_file: Optional[Path] = typer.Argument(None, metavar="[SYSTEM]", help="System file (TOML, SI units)."),
     preset_name: Optional[str] = typer.Option(None, "--preset", "-p", help="Animate a preset instead."),
@@ -117,7 +122,7 @@ def animate_command(
     for name, value in (("--fps", fps), ("--seconds", seconds), ("--swing-magnification", swing)):
         if value is not None:
             _positive_option(name, value)
-    run = _run_for(system_file, preset_name, input_file, periods, whole_trajectory=True)
+    run = _run_for(system_file, preset_name, input_file, periods, whole_trajectory=True, quiet=quiet)
     from ..plot.animation import animate
 
     try:
@@ -147,7 +152,8 @@ def _paper_figure(kind, system_file, preset_name, ax) -> None:
         _fail(f"{label}: {error}")
 
 
-def _run_for(system_file, preset_name, input_file, periods, *, whole_trajectory: bool = False):
+def _run_for(system_file, preset_name, input_file, periods, *, whole_trajectory: bool = False,
+             quiet: bool = False):
     """A saved run (--input) or a fresh simulation of the system named on the command line."""
     if input_file is not None:
         if system_file is not None or preset_name is not None:
@@ -160,10 +166,14 @@ def _run_for(system_file, preset_name, input_file, periods, *, whole_trajectory:
             _fail(f"--input: {error}")
     from ..simulation.run import simulate
 
+    from .._progress import ProgressBar
+
     system, label = _system_from(system_file, preset_name)
     # The whole run is sampled, at most MAX_SAMPLES states (fewer per period for long runs).
     rate = 20.0 if whole_trajectory else min(20.0, MAX_SAMPLES / periods) if periods > 0 else 20.0
     try:
-        return simulate(system, periods=periods, trajectory_periods=periods, samples_per_period=rate)
+        with ProgressBar(f"simulating {periods:g} periods", enabled=not quiet) as bar:
+            return simulate(system, periods=periods, trajectory_periods=periods, samples_per_period=rate,
+                            progress=bar.callback)
     except InvalidSystemError as error:
         _fail(f"{label}: {error}")
