@@ -41,3 +41,14 @@ def test_above_the_slowest_crossing_nothing_locks_and_the_census_says_why(sluggi
     assert census.orbits == ()
     assert "a clock stopped" in census.evidence()
     assert set(census.failures) <= {"not a 1:1 lock", "a clock does not run", "Newton's method did not converge"}
+
+
+def test_capped_basin_runs_warn(monkeypatch):
+    """When the default basin run would have to be longer than the cap, the census says so with
+    the package's own warning (an error in the test suite unless expected)."""
+    from huygens_sync.orbits import census as census_module
+
+    monkeypatch.setattr(census_module, "MAX_BASIN_PERIODS", 300.0)
+    with pytest.warns(hs.HuygensSyncWarning, match="capped at 300 periods"):
+        result = hs.locked_states(hs.preset("table3-identical"), starts=4, basins=2)
+    assert result.basins.periods == 300.0

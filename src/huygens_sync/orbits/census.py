@@ -20,11 +20,13 @@ stable state it locked into (nearest in phase), drifting, or a clock stopped.
 from __future__ import annotations
 
 import math
+import warnings
 from collections import Counter
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._warnings import HuygensSyncWarning
 from ..simulation.diagnostics import wrap_degrees
 from ..simulation.ensemble import simulate_ensemble
 from ..simulation.start import lagging_start
@@ -41,6 +43,9 @@ SAME_PHASE_DEG = 1e-3
 
 BASIN_MATCH_DEG = 10.0
 """A locked run belongs to the stable state whose phase differences are within this."""
+
+MAX_BASIN_PERIODS = 50_000.0
+"""The default basin run is at most this long; capping it warns (:class:`HuygensSyncWarning`)."""
 
 OUTCOMES = (SyncState.DRIFTING, SyncState.STOPPED, "other")
 """Basin outcomes besides the stable orbits: not locked, a clock stopped, locked elsewhere."""
@@ -149,7 +154,7 @@ def locked_states(system: System, *, starts: int = 24, basins: int = 0, seed: in
     basin_periods : float, optional
         Length of each basin run; default 8 e-folding times of the slowest state found
         (stable or unstable: a start near an unstable state must first leave it) plus 200
-        periods, at most 50 000.
+        periods, at most :data:`MAX_BASIN_PERIODS` (with a :class:`HuygensSyncWarning` when capped).
     progress : callable, optional
         Called as ``progress(done, total)`` over the basin runs.
     """
@@ -226,7 +231,11 @@ def _basins(census: Census, count: int, seed: int, periods: float | None, progre
     if periods is None:     # long enough to leave the unstable states and settle in a stable one
         slowest = max((o.efolding_periods for o in census.orbits if math.isfinite(o.efolding_periods)),
                       default=100.0)
-        periods = min(8.0 * slowest + 200.0, 50_000.0)
+        periods = min(8.0 * slowest + 200.0, MAX_BASIN_PERIODS)
+        if periods == MAX_BASIN_PERIODS:
+            warnings.warn(f"basin runs capped at {MAX_BASIN_PERIODS:g} periods, while the slowest locked state "
+                          f"e-folds in {slowest:.3g}: some starts may not have settled and count as drifting "
+                          f"(give basin_periods to run longer)", HuygensSyncWarning, stacklevel=3)
     periods = check_number("basin_periods", periods, minimum=0.0, strict=True)
     rng = np.random.default_rng([seed, 1])
     lags = rng.uniform(0.0, 360.0, size=(count, system.n_clocks - 1))
