@@ -15,6 +15,7 @@ import pytest  # noqa: E402
 from PIL import Image  # noqa: E402
 
 import huygens_sync as hs  # noqa: E402
+from huygens_sync.simulation.dataset import read_run  # noqa: E402
 from huygens_sync.plot import animation, runs  # noqa: E402
 from huygens_sync.plot.animation import animate, frame_indices  # noqa: E402
 from huygens_sync.simulation.diagnostics import phase_difference, wrap_degrees  # noqa: E402
@@ -47,7 +48,7 @@ def test_a_short_gif_has_the_planned_frames_and_no_leftovers(run, tmp_path):
 def test_cases_saved_runs_and_fixed_supports_animate(tmp_path):
     cased = hs.simulate(hs.preset("table2-identical"), periods=2, samples_per_period=4, trajectory_periods=2)
     cased.to_netcdf(tmp_path / "cased.nc")
-    saved = runs.run_from_netcdf(tmp_path / "cased.nc")
+    saved = read_run(tmp_path / "cased.nc")
     animate(saved, tmp_path / "cased.gif", fps=10, seconds=0.3, **SMALL)
     assert frames_of(tmp_path / "cased.gif")[:2] == ("GIF", 3)
     single = hs.simulate(hs.preset("fixed-pivot"), periods=2, samples_per_period=4, trajectory_periods=2)

@@ -193,12 +193,12 @@ def test_simulate_writes_a_netcdf_that_xarray_reads(monkeypatch, capsys, tmp_pat
     out = tmp_path / "run.nc"
     code, text, _ = run(monkeypatch, capsys, "simulate", "-p", "table2-identical", "-n", "50", "--out", str(out))
     assert code == 0 and f"wrote {out}" in text
+    direct = hs.simulate(hs.preset("table2-identical"), periods=50)
     with xr.open_dataset(out) as data:
-        summary = json.loads(data.attrs["summary_json"])
-        assert data.sizes["crossing"] == summary["crossings"]
-        assert int(data["fired"].sum()) == summary["firings"]
+        assert data.sizes["crossing"] == len(direct.crossings)
+        assert int(data["fired"].sum()) == direct.firings == int(data["firings"].sum())
         assert data["crossing_time"].attrs["units"] == "s"
-        assert list(data["coordinate"].values) == ["x1", "x2", "u1", "u2", "y"]
+        assert list(data["dof"].values) == ["x1", "x2", "u1", "u2", "y"]
         assert hs.system_from_dict(__import__("tomllib").loads(data.attrs["system_toml"])) == hs.preset("table2-identical")
     assert [p.name for p in tmp_path.iterdir()] == ["run.nc"]      # no temporary file left
 
@@ -510,11 +510,11 @@ def test_a_truncated_run_file_is_refused(monkeypatch, capsys, tmp_path, cut):
 
 
 def test_a_complete_run_file_is_read(tmp_path):
-    from huygens_sync.plot.runs import run_from_netcdf
+    from huygens_sync.simulation.dataset import read_run
 
     run = hs.simulate(hs.preset("table1-identical"), periods=20)
     run.to_netcdf(tmp_path / "run.nc")
-    np.testing.assert_array_equal(run_from_netcdf(tmp_path / "run.nc").crossings.time, run.crossings.time)
+    np.testing.assert_array_equal(read_run(tmp_path / "run.nc").crossings.time, run.crossings.time)
 
 
 @pytest.mark.parametrize("num", [2**63 - 1, 2**62, 1_000_001])

@@ -15,6 +15,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 import huygens_sync as hs  # noqa: E402
+from huygens_sync.simulation.dataset import read_run  # noqa: E402
 from huygens_sync.plot import runs  # noqa: E402
 from huygens_sync.simulation.diagnostics import phase_difference, wrap_degrees  # noqa: E402
 
@@ -36,7 +37,7 @@ def fixed():
 def saved(run, tmp_path_factory):
     path = tmp_path_factory.mktemp("saved") / "run.nc"
     run.to_netcdf(path)
-    return runs.run_from_netcdf(path)
+    return read_run(path)
 
 
 @pytest.fixture
@@ -206,7 +207,7 @@ def test_saved_run_plots_the_same_arrays(run, saved, plot):
 def test_saved_run_without_samples(tmp_path, ax):
     short = hs.simulate(hs.preset("table2-identical"), periods=20, trajectory_periods=0)
     short.to_netcdf(tmp_path / "short.nc")
-    back = runs.run_from_netcdf(tmp_path / "short.nc")
+    back = read_run(tmp_path / "short.nc")
     assert back.samples.shape == (0, 2 * len(short.coordinates))
     runs.plot_support(back, ax=ax)
     assert any("no trajectory samples" in text.get_text() for text in ax.texts)

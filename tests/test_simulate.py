@@ -604,7 +604,14 @@ def test_xarray_units_and_netcdf_round_trip(tmp_path):
     for name, unit in units.items():
         assert ds[name].attrs.get("units") == unit, name
     np.testing.assert_array_equal(ds["crossing_clock"].values, run.crossings.clock + 1)
-    assert list(ds["coordinate"].values) == list(run.coordinates)
+    assert list(ds["dof"].values) == list(run.coordinates)
+    assert all("units" in ds[name].attrs and "long_name" in ds[name].attrs for name in ds.data_vars), \
+        [name for name in ds.data_vars if "units" not in ds[name].attrs or "long_name" not in ds[name].attrs]
+    assert not any("." in dim for dim in ds.dims)
+    # per-clock results as variables on a clock dimension, equal to the diagnostics
+    np.testing.assert_array_equal(ds["frequency_ratio"].values, [c.frequency_ratio for c in run.diagnostics.clocks])
+    np.testing.assert_array_equal(ds["clock"].values, [1, 2])
+    np.testing.assert_array_equal(ds["phase_difference_deg"].values, run.diagnostics.sync.phase_difference_deg)
 
     path = tmp_path / "r.nc"
     run.to_netcdf(path)
@@ -619,8 +626,14 @@ def test_xarray_units_and_netcdf_round_trip(tmp_path):
         np.testing.assert_array_equal(back["displacement"].values, run.samples[:, : run.assembled.size])
         np.testing.assert_array_equal(back["time"].values, run.sample_times)
         assert back["crossing_time"].attrs["units"] == "s"
-        assert json.loads(back.attrs["summary_json"]) == run.to_dict()
         assert back.attrs["reference_period_s"] == run.reference.period
+    from huygens_sync.simulation.dataset import open_run, read_run
+
+    decoded = open_run(path)
+    assert str(decoded["state"].values) == run.diagnostics.sync.state
+    saved = read_run(path)
+    assert saved.diagnostics == run.diagnostics and saved.coordinates == run.coordinates
+    np.testing.assert_array_equal(saved.samples, run.samples)
 
 
 def test_netcdf_write_failure_leaves_nothing_behind(tmp_path):

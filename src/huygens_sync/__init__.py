@@ -17,6 +17,7 @@ from .analysis.modes import mode_start
 from .analysis.predict import Prediction, PredictionThresholds
 from .orbits import (ArnoldTongue, Branch, Census, Continuation, LockedOrbit, OrbitError, arnold_tongue,
                      continue_orbit, find_orbit, locked_states)
+from .simulation.dataset import open_run, read_run
 from .simulation.diagnostics import Diagnostics, LockTolerances
 from .simulation.ensemble import simulate_ensemble
 from .simulation.run import Simulation, simulate
@@ -29,10 +30,11 @@ from .system.presets import preset, preset_names
 __version__ = "0.1.0"
 
 __all__ = [
-    "Analysis", "ArnoldTongue", "AssembledSystem", "Branch", "Case", "CaseParameters", "Census", "Clock", "Continuation", "Diagnostics",
-    "Escapement", "HuygensSyncWarning", "InitialState", "InvalidSystemError", "LockTolerances",
-    "LockedOrbit", "OrbitError", "PaperParameters", "Pendulum", "Prediction",
-    "PredictionThresholds", "Simulation", "Support", "System", "analyze", "arnold_tongue", "assemble", "continue_orbit", "find_orbit",
-    "load_system", "locked_states", "mode_start", "preset", "preset_names", "simulate",
-    "simulate_ensemble", "system_from_dict", "system_to_toml",
+    "Analysis", "ArnoldTongue", "AssembledSystem", "Branch", "Case", "CaseParameters", "Census",
+    "Clock", "Continuation", "Diagnostics", "Escapement", "HuygensSyncWarning", "InitialState",
+    "InvalidSystemError", "LockTolerances", "LockedOrbit", "OrbitError", "PaperParameters",
+    "Pendulum", "Prediction", "PredictionThresholds", "Simulation", "Support", "System", "analyze",
+    "arnold_tongue", "assemble", "continue_orbit", "find_orbit", "load_system", "locked_states",
+    "mode_start", "open_run", "preset", "preset_names", "read_run", "simulate", "simulate_ensemble",
+    "system_from_dict", "system_to_toml",
 ]

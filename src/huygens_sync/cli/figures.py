@@ -158,10 +158,10 @@ def _run_for(system_file, preset_name, input_file, periods, *, whole_trajectory:
     if input_file is not None:
         if system_file is not None or preset_name is not None:
             _fail("--input: give either a saved run or a system, not both")
-        from ..plot.runs import RunFileError, run_from_netcdf
+        from ..simulation.dataset import RunFileError, read_run
 
         try:
-            return run_from_netcdf(input_file)
+            return read_run(input_file)
         except RunFileError as error:
             _fail(f"--input: {error}")
     from ..simulation.run import simulate

@@ -1,130 +1,22 @@
 """Figures of one simulated run: phase difference, speeds, frequencies, support, phase plane.
 
 Every function takes a :class:`~huygens_sync.simulation.run.Simulation` or a saved run read
-back by :func:`run_from_netcdf` (anything with the same attributes), draws on ``ax`` (a new
-figure when None) and returns the Axes.  What is drawn comes from the small pure helpers
+back by :func:`huygens_sync.simulation.dataset.read_run` (anything with the same
+attributes), draws on ``ax`` (a new figure when None) and returns the Axes.  What is drawn comes from the small pure helpers
 (``*_series``), which return plain arrays.  Time is in reference periods T (the uncoupled
 clock's limit-cycle period); matplotlib is imported only when a figure is drawn.
 """
 
 from __future__ import annotations
 
-import json
 import math
-import os
 import re
-import tomllib
-from dataclasses import dataclass
 
 import numpy as np
 
-from ..simulation.diagnostics import (ClockDiagnostics, Diagnostics, SyncDiagnostics,
-                                    phase_difference, wrap_degrees)
-from ..simulation.record import CrossingRecord, PeakRecord
+from ..simulation.diagnostics import phase_difference, wrap_degrees
 
 TIME_LABEL = "time (reference periods)"
-
-
-# Saved runs ----------------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class SavedReference:
-    """The reference-clock numbers stored in a netCDF file: period s, ω_n rad/s, v_P m/s, x_A m."""
-
-    period: float
-    omega_n: float
-    v_P: float
-    x_A: float
-
-
-@dataclass(frozen=True)
-class SavedRun:
-    """A run read from netCDF, with the attributes of a Simulation that the plots use.
-
-    ``crossings``, ``peaks``, ``sample_times`` (s), ``samples`` (z = (q, q̇), m and m/s, over
-    ``coordinates``), ``reference``, ``diagnostics`` (rebuilt from the JSON summary),
-    ``periods``, ``summary`` (the JSON summary as a dict) and ``system`` (None if the
-    stored system file cannot be read back).
-    """
-
-    crossings: CrossingRecord
-    peaks: PeakRecord
-    sample_times: np.ndarray
-    samples: np.ndarray
-    coordinates: tuple[str, ...]
-    reference: SavedReference
-    diagnostics: Diagnostics
-    periods: float
-    summary: dict
-    system: object = None
-
-
-def _nan(value) -> float:
-    return math.nan if value is None else float(value)
-
-
-class RunFileError(ValueError):
-    """A file that is not a complete run written by :meth:`Simulation.to_netcdf`."""
-
-
-def run_from_netcdf(path: str | os.PathLike) -> SavedRun:
-    """Read a run written by :meth:`Simulation.to_netcdf` back, ready to plot or animate.
-
-    Raises
-    ------
-    RunFileError
-        If the file is not such a run, or is truncated: a complete file is exactly as long as
-        its contents written again, which catches even a missing last (padding) byte.
-    """
-    try:
-        return _saved_run(path)
-    except (OSError, ValueError, KeyError, IndexError, TypeError) as error:
-        raise RunFileError(f"{os.fspath(path)} is not a complete huygens-sync run file ({error})") from None
-
-
-def _saved_run(path: str | os.PathLike) -> SavedRun:
-    import xarray as xr
-
-    from ..system.config import system_from_dict
-
-    with xr.open_dataset(path, engine="scipy") as ds:
-        ds = ds.load()
-    size, expected = os.path.getsize(path), len(ds.to_netcdf(engine="scipy"))
-    if size != expected:
-        raise ValueError(f"{size} bytes where its contents take {expected}: truncated or damaged")
-    a = ds.attrs
-    period = float(a["reference_period_s"])
-
-    def col(name: str, dtype=np.float64, shift: int = 0) -> np.ndarray:
-        return (np.asarray(ds[name].values) - shift).astype(dtype)
-
-    crossings = CrossingRecord(col("crossing_time"), col("crossing_clock", np.int32, 1), col("direction", np.int8),
-                               col("speed_before"), col("speed_after"), col("fired", bool))
-    peaks = PeakRecord(col("peak_time"), col("peak_clock", np.int32, 1), col("peak_value"))
-    samples = np.hstack([col("displacement"), col("velocity")])
-    summary = json.loads(a["summary_json"])
-    sync = summary["sync"]
-    lock = sync["lock_time_periods"]
-    diagnostics = Diagnostics(
-        clocks=tuple(ClockDiagnostics(
-            coordinate=c["coordinate"], firings=int(c["firings"]),
-            frequency_ratio=_nan(c["frequency_ratio"]), peak_speed_ratio=_nan(c["peak_speed_ratio"]),
-            amplitude_ratio=_nan(c["amplitude_ratio"]), stopped=bool(c["stopped"]),
-            stopped_time=c["stopped_time"]) for c in summary["clocks"]),
-        sync=SyncDiagnostics(state=sync["state"], locked=bool(sync["locked"]),
-                             phase_difference_deg=tuple(_nan(d) for d in sync["phase_difference_deg"]),
-                             lock_time=None if lock is None else lock * period,
-                             rate_seconds_per_day=sync["rate_seconds_per_day"]),
-        window=tuple(w * period for w in summary["window_periods"]))
-    try:
-        system = system_from_dict(tomllib.loads(a["system_toml"]))
-    except (KeyError, ValueError):
-        system = None
-    return SavedRun(crossings=crossings, peaks=peaks, sample_times=ds["time"].values.astype(np.float64),
-                    samples=samples, coordinates=tuple(str(c) for c in ds["coordinate"].values),
-                    reference=SavedReference(period, float(a["reference_omega_n_rad_s"]),
-                                             float(a["reference_v_P_m_s"]), float(a["reference_x_A_m"])),
-                    diagnostics=diagnostics, periods=float(a["periods"]), summary=summary, system=system)
 
 
 # Pure helpers: what the figures show ---------------------------------------------------------
