@@ -107,13 +107,13 @@ def format_simulation(run, label: str) -> str:
              f"({summary['crossings']} crossings, {summary['firings']} firings, {run.elapsed:.2f} s)",
              f"diagnostic window: periods {window[0]:g} to {window[1]:g}", ""]
     judged = sync["state"] != "too-short"
-    rows = [[c["coordinate"], str(c["firings"]), _ratio(c["frequency_ratio"], 6), _ratio(c["peak_speed_ratio"], 4),
+    rows = [[c["name"], c["coordinate"], str(c["firings"]), _ratio(c["frequency_ratio"], 6), _ratio(c["peak_speed_ratio"], 4),
              _ratio(c["amplitude_ratio"], 4),
              "stopped at period {:.1f}".format(c["stopped_time"] / run.reference.period) if c["stopped"]
              else "running" if judged else "n/a"]
             for c in summary["clocks"]]
     lines += ["Clocks (ratios to the reference clock: ω/ω_n, post-firing speed/v_P, amplitude/x_A)",
-              *_table(["pendulum", "firings", "ω/ω_n", "speed", "amplitude", "state"], rows), ""]
+              *_table(["clock", "pendulum", "firings", "ω/ω_n", "speed", "amplitude", "state"], rows), ""]
     phases = ", ".join(f"{d:+.1f}°" if d is not None else "n/a" for d in sync["phase_difference_deg"])
     lock = (f"locked after {sync['lock_time_periods']:.1f} periods" if sync["lock_time_periods"] is not None
             else "not locked")

@@ -119,7 +119,8 @@ class Simulation:
             "firings": self.firings,
             "crossings": len(self.crossings),
             "window_periods": [t / period for t in self.diagnostics.window],
-            "clocks": [c.to_dict() for c in self.diagnostics.clocks],
+            "clocks": [{"clock": k, "name": clock.name or f"clock {k}"} | c.to_dict()
+                       for k, (clock, c) in enumerate(zip(self.system.clocks, self.diagnostics.clocks), start=1)],
             "sync": self.diagnostics.sync.to_dict(period),
             "initial": _keyed(self.coordinates, self.initial_state),
             "final": _keyed(self.coordinates, self.final_state),
