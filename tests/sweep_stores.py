@@ -22,16 +22,19 @@ def _categorical(codes, dims, meanings):
 def make_sweep(axes, *, starts=(0.0,), not_done=(), n_clocks=2, seed=0, factors=None):
     """A synthetic sweep store following the runner's contract.
 
-    ``axes``: {parameter path: (values, units)}; ``factors``: {parameter path: factors} for
+    ``axes``: {parameter path: (values, units)}, stored on dimensions named as the runner
+    names them (``support_mass``); ``factors``: {parameter path: factors} for
     axes given as factors; ``not_done``: index tuples of the points not computed.
     """
     rng = np.random.default_rng(seed)
-    dims = tuple(axes)
+    dims = tuple(path.replace(".", "_") for path in axes)           # as the runner names them
     shape = tuple(len(v) for v, _ in axes.values())
     n_starts = len(starts)
     point, per_start = dims, dims + ("start",)
-    coords = {d: xr.Variable(d, np.asarray(v, float), attrs={"units": u}) for d, (v, u) in axes.items()}
-    for d, f in (factors or {}).items():
+    coords = {d: xr.Variable(d, np.asarray(v, float), attrs={"units": u, "parameter": path})
+              for d, (path, (v, u)) in zip(dims, axes.items())}
+    for path, f in (factors or {}).items():
+        d = path.replace(".", "_")
         coords[f"{d}_factor"] = xr.Variable(d, np.asarray(f, float))
     coords["start_phase_deg"] = xr.Variable("start", np.asarray(starts, float), attrs={"units": "deg"})
     coords["clock"] = np.arange(1, n_clocks + 1)

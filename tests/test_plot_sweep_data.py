@@ -61,13 +61,13 @@ def test_log_spacing_detection_and_cell_edges():
 
 
 def test_axes_labels_units_factors_and_log():
-    mass, damping = (sd.sweep_axis(sweep_2d(), d) for d in ("support.mass", "support.damping"))
+    mass, damping = (sd.sweep_axis(sweep_2d(), d) for d in ("support_mass", "support_damping"))
     assert (mass.label, mass.log) == ("support.mass (kg)", True)
     assert (damping.label, damping.log) == ("support.damping (N s/m)", False)
-    length = sd.sweep_axis(sweep_1d(), "clock.2.pendulum.length")
+    length = sd.sweep_axis(sweep_1d(), "clock_2_pendulum_length")
     assert length.label == "clock.2.pendulum.length (× base 0.25 m)"
     np.testing.assert_allclose(length.values, [0.98, 0.99, 1.0, 1.01, 1.02])
-    assert sd.sweep_axes(sweep_2d()) == ("support.mass", "support.damping")
+    assert sd.sweep_axes(sweep_2d()) == ("support_mass", "support_damping")
 
 
 def test_sweep_map_data_decodes_the_store():
@@ -97,7 +97,7 @@ def test_sweep_map_data_decodes_the_store():
 
 
 def test_sweep_map_data_sorts_the_axes():
-    ds = sweep_2d().isel({"support.mass": [2, 0, 3, 1]})
+    ds = sweep_2d().isel(support_mass=[2, 0, 3, 1])
     data, reference = sd.sweep_map_data(ds), sd.sweep_map_data(sweep_2d())
     np.testing.assert_allclose(data.axes[0].values, np.geomspace(0.1, 100.0, 4))
     assert data.verdict.tolist() == reference.verdict.tolist()

@@ -116,7 +116,7 @@ def test_reading_a_damaged_store_names_the_batch(monkeypatch, capsys, finished, 
     damage(finished, variable, how)
     out = finished.parent / "map.png"
     assert_one_line_error(*run(monkeypatch, capsys, "plot", "sweep", "--input", str(finished), "--out", str(out)),
-                          "--input", "batch 2 of 3", "support.mass[1:2]")
+                          "--input", "batch 2 of 3", "support_mass[1:2]")
     assert not out.exists()
     with pytest.raises(InvalidSystemError, match="batch 2 of 3") as caught:
         sweep_store.load_store(finished)

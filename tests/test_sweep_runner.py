@@ -64,7 +64,7 @@ def test_each_point_is_the_single_analysis_and_simulations(spec, reference):
             system = replace(base, support=replace(base.support, mass=mass),
                              clocks=(base.clocks[0], replace(base.clocks[1], pendulum=pendulum)))
             assert spec.system_at((i, j)) == system
-            point = ds.isel({"support.mass": i, "clock.2.pendulum.length": j})
+            point = ds.isel(support_mass=i, clock_2_pendulum_length=j)
             prediction = hs.analyze(system).prediction
             assert VERDICTS[int(point.verdict)] == prediction.verdict
             assert PHASES[int(point.predicted_phase)] == prediction.pendulum_phase
@@ -95,14 +95,16 @@ def test_each_point_is_the_single_analysis_and_simulations(spec, reference):
 
 def test_store_layout(spec, reference):
     ds, _, path = reference
-    assert dict(ds.sizes) == {"support.mass": 3, "clock.2.pendulum.length": 2, "start": 2, "clock": 2,
+    assert dict(ds.sizes) == {"support_mass": 3, "clock_2_pendulum_length": 2, "start": 2, "clock": 2,
                               "other_clock": 1, "batch": 3}
-    assert ds["support.mass"].attrs["units"] == "kg" and ds["clock.2.pendulum.length"].attrs["units"] == "m"
-    np.testing.assert_array_equal(ds["clock.2.pendulum.length_factor"], [0.99, 1.01])
-    assert "clock.2.pendulum.length_factor" in ds.coords and "start_phase_deg" in ds.coords
+    assert ds["support_mass"].attrs["units"] == "kg" and ds["clock_2_pendulum_length"].attrs["units"] == "m"
+    assert ds["support_mass"].attrs["parameter"] == "support.mass"           # the path, beside the name
+    np.testing.assert_array_equal(ds["clock_2_pendulum_length_factor"], [0.99, 1.01])
+    assert float(ds.sel(support_mass=ds["support_mass"].values[1])["support_mass"]) == ds["support_mass"].values[1]
+    assert "clock_2_pendulum_length_factor" in ds.coords and "start_phase_deg" in ds.coords
     np.testing.assert_array_equal(ds.start_phase_deg, [0.0, 180.0])
     assert ds.clock.values.tolist() == [1, 2] and ds.other_clock.values.tolist() == [2]
-    point = ("support.mass", "clock.2.pendulum.length")
+    point = ("support_mass", "clock_2_pendulum_length")
     for name in POINT_VARIABLES:
         assert ds[name].dims == point
     for name in ("state", "locked", "lock_time_periods", "rate_seconds_per_day"):
@@ -114,7 +116,7 @@ def test_store_layout(spec, reference):
     # one checksum per batch (a row of support.mass): the hash of its results
     assert ds.checksum.dims == ("batch",) and ds.checksum.dtype == np.uint64
     for batch in range(3):
-        rows = ds.isel({"support.mass": slice(batch, batch + 1)})
+        rows = ds.isel(support_mass=slice(batch, batch + 1))
         assert int(ds.checksum[batch]) == store.checksum({v.name: rows[v.name].values for v in store.VARIABLES})
     for name, table in (("verdict", VERDICTS), ("predicted_phase", PHASES), ("state", STATES)):
         assert ds[name].dtype == np.int8
@@ -320,3 +322,21 @@ def test_bad_options(spec, tmp_path, monkeypatch):
         run_sweep(spec, tmp_path / "x.zarr", scheduler="local")
     assert caught.value.path == "scheduler"
     assert not (tmp_path / "x.zarr").exists()
+
+
+def test_open_sweep_decodes_the_categories_and_selects_by_plain_names(tmp_path):
+    """hs.open_sweep: the checked store with verdict, predicted phase and state as words, on
+    dimensions without dots (the parameter path kept in an attribute)."""
+    from sweep_stores import written_store
+
+    import huygens_sync as hs
+
+    path = written_store(tmp_path / "s.zarr")
+    ds = hs.open_sweep(path)
+    raw = hs.sweep.store.load_store(path)
+    assert ds["state"].dtype.kind == "U" and set(np.unique(ds["state"].values)) <= set(hs.sweep.STATES) | {""}
+    np.testing.assert_array_equal(ds["state"].values, hs.sweep.decode(raw, "state"))
+    dim = next(d for d in ds["verdict"].dims)
+    assert "." not in dim and ds[dim].attrs["parameter"] == dim.replace("_", ".", 1)
+    one = ds.sel({dim: ds[dim].values[0]})
+    assert one["verdict"].ndim == ds["verdict"].ndim - 1

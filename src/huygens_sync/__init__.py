@@ -29,12 +29,24 @@ from .system.presets import preset, preset_names
 
 __version__ = "0.1.0"
 
+_LAZY = {"open_sweep": "huygens_sync.sweep.store"}
+"""Public names whose modules are imported only when first used (the sweep store needs zarr)."""
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'huygens_sync' has no attribute {name!r}")
+
+
 __all__ = [
     "Analysis", "ArnoldTongue", "AssembledSystem", "Branch", "Case", "CaseParameters", "Census",
     "Clock", "Continuation", "Diagnostics", "Escapement", "HuygensSyncWarning", "InitialState",
     "InvalidSystemError", "LockTolerances", "LockedOrbit", "OrbitError", "PaperParameters",
     "Pendulum", "Prediction", "PredictionThresholds", "Simulation", "Support", "System", "analyze",
     "arnold_tongue", "assemble", "continue_orbit", "find_orbit", "load_system", "locked_states",
-    "mode_start", "open_run", "preset", "preset_names", "read_run", "simulate", "simulate_ensemble",
-    "system_from_dict", "system_to_toml",
+    "mode_start", "open_run", "open_sweep", "preset", "preset_names", "read_run", "simulate",
+    "simulate_ensemble", "system_from_dict", "system_to_toml",
 ]

@@ -175,20 +175,21 @@ def sweep_axis(dataset, dim: str) -> SweepAxis:
     factor = f"{dim}_factor"
     coordinate = dataset[dim] if dim in dataset.coords else None
     units = None if coordinate is None else coordinate.attrs.get("units")
+    name = dim if coordinate is None else coordinate.attrs.get("parameter", dim)   # the path, for labels
     if factor in dataset.variables and dataset[factor].dims == (dim,):
         values = np.asarray(dataset[factor].values, dtype=float)
-        label = f"{dim} (× base)"
+        label = f"{name} (× base)"
         if coordinate is not None and coordinate.dtype.kind in "iuf" and np.all(values != 0):
             base = np.asarray(coordinate.values, dtype=float) / values
             if np.allclose(base, base[0], rtol=1e-6):
                 unit = "" if _units_text(units) == "dimensionless" else f" {_units_text(units)}"
-                label = f"{dim} (× base {base[0]:.4g}{unit})"
+                label = f"{name} (× base {base[0]:.4g}{unit})"
     elif coordinate is not None and coordinate.dtype.kind in "iuf":
         values = np.asarray(coordinate.values, dtype=float)
-        label = f"{dim} ({_units_text(units)})" if units is not None else dim
+        label = f"{name} ({_units_text(units)})" if units is not None else name
     else:
         values = np.arange(n, dtype=float)
-        label = f"{dim} (index)"
+        label = f"{name} (index)"
     order = np.argsort(values, kind="stable")
     values = values[order]
     log = is_log_spaced(values)

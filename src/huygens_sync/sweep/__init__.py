@@ -12,7 +12,7 @@ per store, :mod:`.runner` computes the points (in this process, a process pool o
 
 from .runner import run_batch, run_sweep
 from .spec import Axis, SweepSpec, load_sweep, sweep_from_dict, sweepable_parameters
-from .store import CATEGORIES, PHASES, STATES, VARIABLES, VERDICTS, decode, load_store
+from .store import CATEGORIES, PHASES, STATES, VARIABLES, VERDICTS, decode, load_store, open_sweep
 
 __all__ = ["Axis", "CATEGORIES", "PHASES", "STATES", "SweepSpec", "VARIABLES", "VERDICTS", "decode",
-           "load_store", "load_sweep", "run_batch", "run_sweep", "sweep_from_dict", "sweepable_parameters"]
+           "load_store", "load_sweep", "open_sweep", "run_batch", "run_sweep", "sweep_from_dict", "sweepable_parameters"]

@@ -78,6 +78,12 @@ class Axis:
     def __len__(self) -> int:
         return len(self.values)
 
+    @property
+    def dimension(self) -> str:
+        """The store's dimension name: the path with ``_`` for ``.`` (``support_mass``), so that
+        ``ds.sel(support_mass=…)`` works; the coordinate's ``parameter`` attribute keeps the path."""
+        return self.parameter.replace(".", "_")
+
 
 @dataclass(frozen=True, eq=False)
 class SweepSpec:

@@ -1,7 +1,8 @@
 """The sweep store: one Zarr group (format 3) that ``xarray.open_zarr`` reads as a Dataset.
 
-Dimensions: one per axis, named by its parameter path (coordinate: the values, SI; plus
-``<parameter>_factor`` when the axis was given as factors), ``start`` (coordinate
+Dimensions: one per axis, named by its parameter path with ``_`` for ``.`` (``support_mass``;
+coordinate: the values, SI, with the path in its ``parameter`` attribute; plus
+``<dimension>_factor`` when the axis was given as factors), ``start`` (coordinate
 ``start_phase_deg``: clock 2's offset from clock 1, NaN for the system's own start),
 ``clock`` (1..N) and ``other_clock`` (2..N).
 
@@ -315,6 +316,16 @@ def open_store(path: str | os.PathLike, spec: SweepSpec, *, rows: int,
     return NewStore(path, spec, rows)
 
 
+def open_sweep(path: str | os.PathLike):
+    """The sweep store at ``path``, checked (:func:`load_store`), with every categorical
+    variable (``verdict``, ``predicted_phase``, ``state``) decoded to its names (``""``: no
+    value), so that ``ds.state.sel(support_mass=100.0)`` reads as words."""
+    dataset = load_store(path)
+    return dataset.assign({name: (dataset[name].dims, decode(dataset, name),
+                                  {"long_name": dataset[name].attrs.get("long_name", name)})
+                           for name in CATEGORIES})
+
+
 def load_store(path: str | os.PathLike):
     """The sweep store at ``path`` read into memory, after checking every batch.
 
@@ -369,7 +380,7 @@ def _create(zarr, path: Path, spec: SweepSpec, rows: int) -> None:
     temporary = Path(tempfile.mkdtemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp"))
     try:
         group = zarr.open_group(temporary / "store", mode="w", zarr_format=3)
-        axes = tuple(axis.parameter for axis in spec.axes)
+        axes = tuple(axis.dimension for axis in spec.axes)
         sizes = _extra_sizes(spec) | {"batch": len(_batches(spec.shape[0], rows))}
         coordinates = []
 
@@ -383,12 +394,14 @@ def _create(zarr, path: Path, spec: SweepSpec, rows: int) -> None:
                 target[...] = values
 
         for axis in spec.axes:
-            array(axis.parameter, (axis.parameter,), axis.values,
-                  attrs={"units": axis.units, "long_name": f"{axis.parameter} (system file path)"})
+            array(axis.dimension, (axis.dimension,), axis.values,
+                  attrs={"units": axis.units, "long_name": f"{axis.parameter} (system file path)",
+                         "parameter": axis.parameter})
             if axis.factors is not None:
-                coordinates.append(f"{axis.parameter}_factor")
-                array(coordinates[-1], (axis.parameter,), axis.factors,
-                      attrs={"units": "", "long_name": f"{axis.parameter} over its base value"})
+                coordinates.append(f"{axis.dimension}_factor")
+                array(coordinates[-1], (axis.dimension,), axis.factors,
+                      attrs={"units": "", "long_name": f"{axis.parameter} over its base value",
+                             "parameter": axis.parameter})
         phases = np.array(spec.starts if spec.starts is not None else [np.nan])
         coordinates.append("start_phase_deg")
         array("start_phase_deg", ("start",), phases,
