@@ -21,6 +21,7 @@ from types import MappingProxyType
 from typing import Mapping
 
 from .params import STANDARD_GRAVITY, Case, Clock, InvalidSystemError, Pendulum, Support, System
+from .reference import reference_clock
 
 PENDULUM_EPSILONS = tuple(f.name for f in fields(Pendulum))
 CASE_EPSILONS = tuple(f.name for f in fields(Case))
@@ -181,8 +182,8 @@ class PaperParameters:
         if n > 2 and (len(set(pendulums)) > 1 or (cases and len(set(cases)) > 1)):
             raise InvalidSystemError("clock", "no paper parameters: more than two clocks that are not identical")
         pend = system.reference_pendulum
-        omega_n = pend.natural_frequency(g)
-        omega_decay = pend.decay_rate
+        reference = reference_clock(pend, g)
+        omega_n, omega_decay = reference.omega_n, reference.omega_decay
         case_params = None
         if cases:
             mean_case = Case(**{f.name: sum(getattr(c, f.name) for c in cases) / n for f in fields(Case)})
@@ -207,7 +208,7 @@ class PaperParameters:
                    f_sp=f_sp if f_sp is not None else cls.f_sp,
                    f_decay=f_decay if f_decay is not None else cls.f_decay,
                    f_air=pend.c_air / c_total if c_total else 0.0,
-                   sin_gamma=omega_decay / omega_n,
+                   sin_gamma=reference.sin_gamma,
                    epsilon=_half_differences(pendulums) if n == 2 else {},
                    case=case_params, period=2.0 * math.pi / omega_n, pendulum_mass=pend.mass,
                    impulse=pend.impulse, gravity=g)
