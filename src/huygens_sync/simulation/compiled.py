@@ -35,7 +35,10 @@ def _say() -> None:
 @contextmanager
 def notice(delay: float = NOTICE_AFTER):
     """Print :data:`MESSAGE` on stderr (once per process) if the body is still running after
-    ``delay`` seconds."""
+    ``delay`` seconds; once the compiled code is loaded, nothing (no timer thread either)."""
+    if _loaded:
+        yield
+        return
     timer = threading.Timer(delay, _say)
     timer.daemon = True
     timer.start()
