@@ -148,3 +148,20 @@ def test_code_minus_one_is_no_value_and_nan_start_is_the_system_start(fig):
     assert data.start_label == "system start" and sd.sweep_map_data(ds, start=0).start_label == "system start"
     sm.plot_sweep(ds, fig=fig)
     assert _legend(fig.axes[0])[-1] == "no value" and "not computed" not in _legend(fig.axes[0])
+
+
+def test_log_axes_have_plain_number_ticks():
+    """A geometrically spaced axis is drawn on a log scale whose tick labels are plain numbers
+    (0.1, 1, 10, 100 and 2, 5 × 10^k), not powers like 6×10¹."""
+    import matplotlib.pyplot as plt
+
+    from huygens_sync.plot.sweep_maps import plot_sweep
+
+    fig = plt.figure(figsize=(14, 5), layout="constrained")
+    plot_sweep(sweep_2d(), fig=fig)
+    fig.canvas.draw()
+    ax = next(a for a in fig.axes if a.get_xscale() == "log")
+    labels = [t.get_text() for t in ax.get_xticklabels() if t.get_text()]
+    assert labels and all("\\times" not in l and "^" not in l for l in labels)
+    assert all(float(l.replace("\N{MINUS SIGN}", "-")) > 0 for l in labels)
+    plt.close(fig)

@@ -16,6 +16,7 @@ import numpy as np
 from ..orbits.continuation import EVENT_KINDS
 from .orbit_data import (OUTCOME_COLOURS, basin_strip, bifurcation_data, neutral_mask, orbit_colour, orbit_label,
                          parameter_label, spans_decades, tongue_data)
+from .ticks import readable_log_ticks
 
 EVENT_MARKERS = {"fold": "o", "flip": "s", "neimark-sacker": "D", "branch-point": "^"}
 STYLE = {True: "-", False: "--"}
@@ -36,16 +37,14 @@ def _axes(ax, size=(6.0, 4.0)):
 def _parameter_axis(ax, which: str, values) -> None:
     """Plain-number tick labels (no offset); a log scale with ticks at 1, 2, 5 × 10^k when
     ``values`` span more than a decade."""
-    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter, ScalarFormatter
+    from matplotlib.ticker import ScalarFormatter
 
     axis = ax.xaxis if which == "x" else ax.yaxis
     if not spans_decades(values):
         axis.set_major_formatter(ScalarFormatter(useOffset=False))
         return
     (ax.set_xscale if which == "x" else ax.set_yscale)("log")
-    axis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
-    axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
-    axis.set_minor_formatter(NullFormatter())
+    readable_log_ticks(axis)
 
 
 def _stability_handles():

@@ -20,6 +20,7 @@ import numpy as np
 
 from .._files import atomic_write
 from .sweep_data import AGREEMENT, SweepAxis, SweepMapData, basin_fractions, sweep_axes, sweep_map_data
+from .ticks import readable_log_ticks
 
 NOT_COMPUTED = "not computed"
 SAVE_SUFFIXES = (".png", ".svg", ".pdf")
@@ -85,6 +86,7 @@ def _hatch_not_done(ax, x_edges, y_edges, not_done) -> None:
 def _set_scale(ax, axis: SweepAxis, which: str) -> None:
     if axis.log:
         (ax.set_xscale if which == "x" else ax.set_yscale)("log")
+        readable_log_ticks(ax.xaxis if which == "x" else ax.yaxis)
     (ax.set_xlim if which == "x" else ax.set_ylim)(axis.edges[0], axis.edges[-1])
 
 
