@@ -81,3 +81,19 @@ def test_identical_clocks_in_a_splay_state(n):
     assert found[0].pattern == "splay"
     crossings = record([w] * n, phases)
     assert np.nanmax(order_parameter(crossings, n, np.linspace(10, T_END - 10, 50))) < 1e-9
+
+
+def test_a_locked_pair_in_a_simulation_is_one_cluster_with_the_closed_form_order_parameter():
+    """table1-sluggish locks at Δφ ≈ −168°: one anti-phase-ish cluster of both clocks, nobody
+    outside, and r = |cos(Δφ/2)| for two clocks at one frequency (the closed form of the mean
+    of two unit phasors)."""
+    import huygens_sync as hs
+
+    run = hs.simulate(hs.preset("table1-sluggish"), periods=2000)
+    sync = run.to_dict()["sync"]
+    (cluster,) = sync["clusters"]
+    assert cluster["clocks"] == [1, 2] and sync["outside"] == []
+    assert cluster["phase_difference_deg"][0] == pytest.approx(sync["phase_difference_deg"][0], abs=0.5)
+    expected = abs(math.cos(math.radians(sync["phase_difference_deg"][0]) / 2))
+    assert sync["order_parameter"] == pytest.approx(expected, abs=0.01)
+    assert sync["pairs"][0]["locked"] and abs(sync["pairs"][0]["slip_cycles_per_day"]) < 1.0

@@ -11,18 +11,21 @@ from __future__ import annotations
 import os
 import time
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Callable, Sequence
 
 import numpy as np
 
-from ..system.reference import ReferenceClock
 from ..system.assemble import AssembledSystem, assemble
 from ..system.params import InitialState, InvalidSystemError, System, check_number
+from ..system.reference import ReferenceClock
+from ..vocabulary import SyncState
 from .diagnostics import Diagnostics, LockTolerances, diagnose
 from .engine import run_flow
 from .flow import MAX_STEP_ANGLE, STEP_ANGLE, Flow, make_flow
 from .record import CrossingRecord, PeakRecord
 from .start import start_state
+from .synchrony import Synchrony, partial_synchrony
 
 SCHEMA_VERSION = 2
 """Version of the ``simulate --json`` layout (2: ``schema_version`` and ``units`` added)."""
@@ -100,6 +103,17 @@ class Simulation:
 
         return plot_run(self, fig=fig)
 
+    @cached_property
+    def synchrony(self) -> Synchrony | None:
+        """Partial synchrony over the diagnostic window (:mod:`.synchrony`): every pair, the
+        clusters of mutually locked clocks, the Kuramoto order parameter; None for one clock or
+        a run too short to judge."""
+        if self.system.n_clocks < 2 or self.diagnostics.sync.state == SyncState.TOO_SHORT:
+            return None
+        return partial_synchrony(self.crossings, self.system.n_clocks, self.diagnostics.window,
+                                 [c.frequency_ratio for c in self.diagnostics.clocks], self.reference.omega_n,
+                                 self.reference.period)
+
     @property
     def firings(self) -> int:
         """Escapement firings over the whole run."""
@@ -121,7 +135,7 @@ class Simulation:
             "window_periods": [t / period for t in self.diagnostics.window],
             "clocks": [{"clock": k, "name": clock.name or f"clock {k}"} | c.to_dict()
                        for k, (clock, c) in enumerate(zip(self.system.clocks, self.diagnostics.clocks), start=1)],
-            "sync": self.diagnostics.sync.to_dict(period),
+            "sync": self.diagnostics.sync.to_dict(period) | (self.synchrony.to_dict() if self.synchrony else {}),
             "initial": _keyed(self.coordinates, self.initial_state),
             "final": _keyed(self.coordinates, self.final_state),
             "elapsed_seconds": self.elapsed,

@@ -153,3 +153,37 @@ def pattern(phases_deg: tuple[float, ...], state_deg: float) -> str:
         if np.all(np.abs(gaps - 360.0 / count) <= state_deg):
             return "splay"
     return "locked"
+
+
+@dataclass(frozen=True)
+class Synchrony:
+    """Every pair, the clusters, the clocks outside them and the order parameter's window mean."""
+
+    pairs: tuple[PairSync, ...]
+    clusters: tuple[Cluster, ...]
+    outside: tuple[int, ...]
+    order_parameter: float
+
+    def to_dict(self) -> dict:
+        return {"pairs": [p.to_dict() for p in self.pairs], "clusters": [c.to_dict() for c in self.clusters],
+                "outside": list(self.outside), "order_parameter": _finite(self.order_parameter)}
+
+
+SAMPLES_PER_PERIOD = 8
+"""The order parameter's window mean samples r(t) this many times a reference period."""
+
+
+def partial_synchrony(crossings: CrossingRecord, n_clocks: int, window: tuple[float, float],
+                      frequency_ratios: list[float], omega_n: float, period: float,
+                      tolerances: LockTolerances = LockTolerances()) -> Synchrony:
+    """The partial synchrony of a run over its diagnostic ``window`` (s): ``frequency_ratios``
+    are the clocks' window frequencies over ``omega_n`` (rad/s), ``period`` the reference
+    period (s) that sets the order parameter's sampling."""
+    omegas = [r * omega_n for r in frequency_ratios]
+    pairs = [pair_sync(crossings, i, j, window, omegas, tolerances)
+             for i in range(n_clocks) for j in range(i + 1, n_clocks)]
+    found, outside = clusters(pairs, n_clocks, omegas, omega_n, tolerances)
+    count = max(2, int((window[1] - window[0]) / period * SAMPLES_PER_PERIOD))
+    r = order_parameter(crossings, n_clocks, np.linspace(window[0], window[1], count))
+    mean = float(np.nanmean(r)) if np.any(np.isfinite(r)) else math.nan
+    return Synchrony(tuple(pairs), found, outside, mean)
