@@ -165,3 +165,10 @@ def test_log_axes_have_plain_number_ticks():
     assert labels and all("\\times" not in l and "^" not in l for l in labels)
     assert all(float(l.replace("\N{MINUS SIGN}", "-")) > 0 for l in labels)
     plt.close(fig)
+
+
+def test_the_title_names_the_swept_parameter_paths(fig):
+    from huygens_sync.plot.sweep_maps import plot_sweep
+
+    plot_sweep(sweep_1d(), fig=fig)
+    assert "sweep over clock.2.pendulum.length" in fig._suptitle.get_text()

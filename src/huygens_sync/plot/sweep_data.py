@@ -148,7 +148,8 @@ def sweep_axes(dataset) -> tuple[str, ...]:
 class SweepAxis:
     """One sweep axis as drawn: ``values`` (sorted; factors of the base for a factor axis),
     ``label`` (parameter path and units), ``log`` (drawn on a log scale), ``order`` (the
-    positions in the store of the sorted values) and ``edges`` (cell edges, len + 1)."""
+    positions in the store of the sorted values), ``edges`` (cell edges, len + 1) and
+    ``parameter`` (the path the dimension ``dim`` stands for)."""
 
     dim: str
     values: np.ndarray
@@ -156,6 +157,7 @@ class SweepAxis:
     log: bool
     order: np.ndarray
     edges: np.ndarray
+    parameter: str = ""
 
 
 def _units_text(units) -> str:
@@ -193,7 +195,7 @@ def sweep_axis(dataset, dim: str) -> SweepAxis:
     order = np.argsort(values, kind="stable")
     values = values[order]
     log = is_log_spaced(values)
-    return SweepAxis(dim, values, label, log, order, cell_edges(values, log))
+    return SweepAxis(dim, values, label, log, order, cell_edges(values, log), name)
 
 
 def _sorted(dataset, axes: tuple[SweepAxis, ...]):

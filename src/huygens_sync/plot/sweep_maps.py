@@ -175,7 +175,7 @@ def plot_sweep(dataset, *, fig=None, start=None):
             ax.set_xlabel(data.axes[0].label)
         axes[0].set_ylabel(data.axes[1].label)
     n = int(np.sum(data.done))
-    fig.suptitle(f"sweep over {' × '.join(a.dim for a in data.axes)}: {n} of {data.done.size} points computed")
+    fig.suptitle(f"sweep over {' × '.join(a.parameter or a.dim for a in data.axes)}: {n} of {data.done.size} points computed")
     return fig
 
 
