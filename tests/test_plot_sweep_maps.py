@@ -172,3 +172,17 @@ def test_the_title_names_the_swept_parameter_paths(fig):
 
     plot_sweep(sweep_1d(), fig=fig)
     assert "sweep over clock.2.pendulum.length" in fig._suptitle.get_text()
+
+
+def test_one_colour_means_one_thing_across_the_panels():
+    """No two different categories of the verdict, state and agreement panels share a colour
+    (green was 'synchronize' in one panel and 'agree' in the next)."""
+    from matplotlib.colors import to_hex
+
+    from huygens_sync.plot.sweep_data import AGREEMENT
+    from huygens_sync.sweep import STATES, VERDICTS
+
+    names = sorted(set(VERDICTS) | set(STATES) | set(AGREEMENT))
+    colours = {name: to_hex(sm.category_colour(name)) for name in names}
+    assert len(set(colours.values())) == len(names), colours
+    assert to_hex(sm.NO_VALUE_COLOUR) not in colours.values()

@@ -28,17 +28,17 @@ SAVE_SUFFIXES = (".png", ".svg", ".pdf")
 
 PANELS = ("verdict", "state", "agreement")
 
-_COLOURS = {
+_COLOURS = {   # one colour, one meaning, across all panels (the theory's, the simulation's, their agreement)
     "synchronize": "#2ca02c", "no-synchronization": "#d62728", "uncertain": "#ff9f1c",
     "not-applicable": "#9467bd",
-    "anti-phase": "#1f77b4", "in-phase": "#17becf", "locked": "#98df8a", "drifting": "#d62728",
-    "stopped": "#8c564b", "running": "#ff9f1c",
-    "agree": "#2ca02c", "disagree": "#d62728",
+    "anti-phase": "#1f77b4", "in-phase": "#17becf", "locked": "#aec7e8", "drifting": "#e377c2",
+    "stopped": "#8c564b", "running": "#bcbd22", "too-short": "#dbdb8d",
+    "agree": "#bdbdbd", "disagree": "#000000",
 }
 _FALLBACK = ("#e377c2", "#7f7f7f", "#bcbd22", "#aec7e8", "#ffbb78", "#c5b0d5")
 NOT_COMPUTED_COLOUR = "0.85"
 NOT_COMPUTED_HATCH = "///"
-NO_VALUE_COLOUR = "0.6"
+NO_VALUE_COLOUR = "white"
 
 
 def category_colour(name: str, index: int = 0) -> str:
