@@ -30,6 +30,7 @@ from .._warnings import HuygensSyncWarning
 from ..simulation.diagnostics import wrap_degrees
 from ..simulation.ensemble import simulate_ensemble
 from ..simulation.start import lagging_start
+from ..system.assemble import assemble
 from ..system.params import InvalidSystemError, System, check_number, check_whole
 from ..vocabulary import SyncState
 from .orbit import LockedOrbit, onto_section, newton
@@ -239,8 +240,6 @@ def _basins(census: Census, count: int, seed: int, periods: float | None, progre
     periods = check_number("basin_periods", periods, minimum=0.0, strict=True)
     rng = np.random.default_rng([seed, 1])
     lags = rng.uniform(0.0, 360.0, size=(count, system.n_clocks - 1))
-    from ..system.assemble import assemble
-
     assembled = assemble(system)
     initials = [lagging_start(assembled, assembled.reference_clock, row.tolist()) for row in lags]
     runs = simulate_ensemble(system, periods=periods, initials=initials, trajectory_periods=0,

@@ -33,7 +33,7 @@ import numpy as np
 
 from ..system.params import InvalidSystemError, System, check_number, check_whole
 from ..system.paths import parameter_value, with_parameter
-from .orbit import SECTION_CLEARANCE, LockedOrbit, locked_orbit, widest_gap_middle
+from .orbit import LockedOrbit, locked_orbit, too_close, widest_gap_middle
 from .period import OrbitError, Propagator, period_map
 
 EVENT_KINDS = ("fold", "flip", "neimark-sacker", "branch-point")
@@ -292,8 +292,7 @@ class _Follower:
         The tangent is recomputed on the new section and oriented along the secant from the
         previous point, itself moved onto the new section (a tangent's meaning changes with
         the section, so it cannot orient the new one)."""
-        nearest = min(min(f.time, step.period - f.time) for f in step.firings)
-        if nearest >= SECTION_CLEARANCE * step.period:
+        if not too_close(step):
             return u, tau, t
         new_tau = widest_gap_middle(step)
         moved = [self._moved(point, tau, new_tau) for point in (u, previous)]

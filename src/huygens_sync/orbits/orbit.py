@@ -258,11 +258,14 @@ def widest_gap_middle(step: PeriodMap) -> float:
     return times[k] + 0.5 * float(gaps[k])
 
 
+def too_close(step: PeriodMap) -> bool:
+    """Whether a firing of ``step`` came within SECTION_CLEARANCE of a period of its section."""
+    return min(min(f.time, step.period - f.time) for f in step.firings) < SECTION_CLEARANCE * step.period
+
+
 def _keep_clear(propagator: Propagator, step: PeriodMap, z: np.ndarray, tau: float):
-    """Move the section if a firing came within SECTION_CLEARANCE of it."""
-    period = step.period
-    nearest = min(min(f.time, period - f.time) for f in step.firings)
-    if nearest >= SECTION_CLEARANCE * period:
+    """Move the section if a firing came too close to it."""
+    if not too_close(step):
         return z, tau
     new_tau = widest_gap_middle(step)
     return period_map(propagator, z, new_tau, jacobian=False).end, new_tau

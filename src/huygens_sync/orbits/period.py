@@ -35,7 +35,7 @@ from functools import cached_property
 import numpy as np
 import scipy.linalg
 
-from ..simulation.engine import initial_sides, run_flow
+from ..simulation.engine import initial_sides, record_buffers, run_flow
 from ..simulation.flow import make_flow
 from ..simulation.run import COINCIDENCE
 from ..system.assemble import AssembledSystem, assemble
@@ -140,10 +140,7 @@ class Propagator:
 
     @cached_property
     def _buffers(self):
-        capacity = 64 * self.assembled.n_clocks + 64
-        c_bufs = [np.empty(capacity, np.float64), np.empty(capacity, np.int32), np.empty(capacity, np.int8),
-                  np.empty(capacity, np.float64), np.empty(capacity, np.float64), np.empty(capacity, np.bool_)]
-        p_bufs = [np.empty(capacity, np.float64), np.empty(capacity, np.int32), np.empty(capacity, np.float64)]
+        c_bufs, p_bufs = record_buffers(64 * self.assembled.n_clocks + 64)
         return c_bufs, p_bufs, np.empty((1, 2 * self.assembled.size)), np.empty(0)
 
 

@@ -41,6 +41,14 @@ def initial_sides(flow: Flow, z0: np.ndarray) -> np.ndarray:
     return np.where(x != 0.0, np.sign(x), np.sign(v)).astype(np.int64)
 
 
+def record_buffers(capacity: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Empty crossing buffers (time, clock, direction, speed before, after, fired) and peak
+    buffers (time, clock, value) of ``capacity`` records each, in the compiled loop's order."""
+    crossing = [np.empty(capacity, dtype) for dtype in (np.float64, np.int32, np.int8, np.float64, np.float64, np.bool_)]
+    peak = [np.empty(capacity, dtype) for dtype in (np.float64, np.int32, np.float64)]
+    return crossing, peak
+
+
 def run_flow(flow: Flow, z0: np.ndarray, t_end: float, *, min_speed: np.ndarray, window: float,
              peak_from: float, sample_times: np.ndarray, crossings_per_second: float,
              progress: Callable[[float], None] | None = None) -> RawRun:
@@ -59,10 +67,7 @@ def run_flow(flow: Flow, z0: np.ndarray, t_end: float, *, min_speed: np.ndarray,
     chunk = t_end / chunks
     capacity = min(int(1.25 * crossings_per_second * chunk) + 4 * clocks + 16, MAX_BUFFER)
     sample_capacity = min(len(sample_times), max(int(4 * len(sample_times) / chunks), 64), MAX_BUFFER)
-    c_bufs = [np.empty(capacity, np.float64), np.empty(capacity, np.int32),
-              np.empty(capacity, np.int8), np.empty(capacity, np.float64),
-              np.empty(capacity, np.float64), np.empty(capacity, np.bool_)]
-    p_bufs = [np.empty(capacity, np.float64), np.empty(capacity, np.int32), np.empty(capacity, np.float64)]
+    c_bufs, p_bufs = record_buffers(capacity)
     s_state = np.empty((max(sample_capacity, 1), len(z)))
     crossings, peaks, samples = [], [], []
     counters = np.zeros(4, dtype=np.int64)
